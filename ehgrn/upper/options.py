@@ -1,0 +1,44 @@
+"""Every setting of the upper layer in one frozen dataclass, each with its meaning and unit."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+
+def _option(default: float | int, description: str):
+    return field(default=default, metadata={"description": description})
+
+
+@dataclass(frozen=True)
+class UpperLayerOptions:
+    """Settings the paper leaves open; defaults and their evidence are in docs/model.md."""
+
+    resolution: float = _option(0.1, "grid cell size of the morphogen field (m)")
+    margin: float = _option(7.0, "grid extent beyond the outermost target or obstacle (m)")
+    protein_sigma: float = _option(1.4, "width of each source's Gaussian protein profile (m)")
+    slope: float = _option(6.0, "slope k of every regulation sigmoid, Eq. 2 (unitless)")
+    candidate_fraction: float = _option(0.9, "cells with M >= this fraction of max(M) are candidates")
+    split_ratio: float = _option(0.3, "accept k+1 patterns when k-means cost J(k+1)/J(k) is below")
+    clustering_sample: int = _option(400, "at most this many candidates enter k-means (strided)")
+    angular_bins: int = _option(36, "angular sectors that order a cluster's band into a curve")
+    band_width: float = _option(1.5, "radial depth of the band's outer layer averaged per sector (m)")
+    closure_gap_bins: int = _option(1, "a band with no longer run of empty sectors is a closed curve")
+    control_points: int = _option(12, "NURBS control points per curve (fewer for short bands)")
+    degree: int = _option(3, "NURBS degree")
+    curve_samples: int = _option(64, "curve evaluations used to measure arc length")
+
+    @classmethod
+    def describe(cls) -> dict[str, str]:
+        return {f.name: f.metadata["description"] for f in fields(cls)}
+
+
+@dataclass(frozen=True)
+class PatternRequirement:
+    """The distances of Eq. 7 (m) and its sigmoid slopes k1, k2, k3 (paper Section IV)."""
+
+    d_min: float = 2.0
+    d_max: float = 4.0
+    d_obs_min: float = 4.0
+    k1: float = 1.0
+    k2: float = 2.0
+    k3: float = 2.0
