@@ -1,4 +1,4 @@
-"""Candidate points: the cells where the morphogen reaches a set fraction of its maximum (Fig. 2b)."""
+"""Candidate points: cells where the morphogen reaches a fraction of its maximum (Fig. 2b)."""
 
 from __future__ import annotations
 

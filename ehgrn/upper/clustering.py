@@ -56,7 +56,10 @@ def _cuts_a_piece(labels: NDArray, components: NDArray) -> bool:
 
 
 def _label_by_component(
-    points: NDArray, components: NDArray, sample_components: NDArray, sample_labels: NDArray,
+    points: NDArray,
+    components: NDArray,
+    sample_components: NDArray,
+    sample_labels: NDArray,
     centres: NDArray,
 ) -> NDArray[np.int64]:
     """Every point takes its band piece's cluster; pieces the sample missed, the nearest centre."""

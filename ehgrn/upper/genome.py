@@ -126,7 +126,9 @@ def load_genome(path: str | Path) -> Genome:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:
-        raise InputError(source, "params", f"is not valid JSON ({error.msg}, line {error.lineno})")
+        raise InputError(
+            source, "params", f"is not valid JSON ({error.msg}, line {error.lineno})"
+        ) from None
     return genome_from_dict(data, source)
 
 
@@ -152,5 +154,7 @@ def resolve_genome(spec: str, source: str = "<scene>", field: str = "params") ->
         return preset(spec)
     path = Path(spec)
     if not path.is_file():
-        raise InputError(source, field, f"is neither a preset ({', '.join(PRESETS)}) nor a file: {spec}")
+        raise InputError(
+            source, field, f"is neither a preset ({', '.join(PRESETS)}) nor a file: {spec}"
+        )
     return load_genome(path)

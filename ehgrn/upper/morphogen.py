@@ -27,8 +27,9 @@ def _combine_three(inputs: list[FloatArray], theta: NDArray, logic: NDArray, slo
     conjunction = motifs.sigmoid(first * second * third, theta, slope)
     disjunction = motifs.sigmoid(first + second + third, theta, slope)
     exclusive = sum(
-        motifs.sigmoid(inputs[j] * np.prod([1.0 - inputs[k] for k in range(3) if k != j], axis=0),
-                       theta, slope)
+        motifs.sigmoid(
+            inputs[j] * np.prod([1.0 - inputs[k] for k in range(3) if k != j], axis=0), theta, slope
+        )
         for j in range(3)
     )
     result = np.where(logic == Logic.AND, conjunction, disjunction)
@@ -52,16 +53,25 @@ def gene_layer(
     genes = []
     for j in range(3):
         from_target = motifs.regulate(
-            target_protein, _expand(theta[..., 2 * j], ndim), _expand(regulation[..., 2 * j], ndim),
+            target_protein,
+            _expand(theta[..., 2 * j], ndim),
+            _expand(regulation[..., 2 * j], ndim),
             slope,
         )
         from_obstacle = motifs.regulate(
-            obstacle_protein, _expand(theta[..., 2 * j + 1], ndim),
-            _expand(regulation[..., 2 * j + 1], ndim), slope,
+            obstacle_protein,
+            _expand(theta[..., 2 * j + 1], ndim),
+            _expand(regulation[..., 2 * j + 1], ndim),
+            slope,
         )
         genes.append(
-            motifs.combine(from_target, from_obstacle, _expand(theta[..., 6 + j], ndim),
-                           _expand(logic[..., j], ndim), slope)
+            motifs.combine(
+                from_target,
+                from_obstacle,
+                _expand(theta[..., 6 + j], ndim),
+                _expand(logic[..., j], ndim),
+                slope,
+            )
         )
     return genes
 
@@ -78,12 +88,14 @@ def morphogen_steady(
     ndim = np.ndim(target_protein)
     genes = gene_layer(target_protein, obstacle_protein, theta, regulation, logic, slope)
     regulated = [
-        motifs.regulate(genes[j], _expand(theta[..., 9 + j], ndim),
-                        _expand(regulation[..., 6 + j], ndim), slope)
+        motifs.regulate(
+            genes[j], _expand(theta[..., 9 + j], ndim), _expand(regulation[..., 6 + j], ndim), slope
+        )
         for j in range(3)
     ]
-    return _combine_three(regulated, _expand(theta[..., 12], ndim), _expand(logic[..., 3], ndim),
-                          slope)
+    return _combine_three(
+        regulated, _expand(theta[..., 12], ndim), _expand(logic[..., 3], ndim), slope
+    )
 
 
 def morphogen_ode(
@@ -108,20 +120,37 @@ def morphogen_ode(
     def derivative(y: FloatArray) -> FloatArray:
         inner = np.empty_like(y)
         for j in range(3):
-            inner[2 * j] = motifs.regulate(target_protein, _expand(theta[..., 2 * j], ndim),
-                                           _expand(regulation[..., 2 * j], ndim), slope)
+            inner[2 * j] = motifs.regulate(
+                target_protein,
+                _expand(theta[..., 2 * j], ndim),
+                _expand(regulation[..., 2 * j], ndim),
+                slope,
+            )
             inner[2 * j + 1] = motifs.regulate(
-                obstacle_protein, _expand(theta[..., 2 * j + 1], ndim),
-                _expand(regulation[..., 2 * j + 1], ndim), slope)
-            inner[6 + j] = motifs.combine(y[2 * j], y[2 * j + 1], _expand(theta[..., 6 + j], ndim),
-                                          _expand(logic[..., j], ndim), slope)
+                obstacle_protein,
+                _expand(theta[..., 2 * j + 1], ndim),
+                _expand(regulation[..., 2 * j + 1], ndim),
+                slope,
+            )
+            inner[6 + j] = motifs.combine(
+                y[2 * j],
+                y[2 * j + 1],
+                _expand(theta[..., 6 + j], ndim),
+                _expand(logic[..., j], ndim),
+                slope,
+            )
         regulated = [
-            motifs.regulate(y[6 + j], _expand(theta[..., 9 + j], ndim),
-                            _expand(regulation[..., 6 + j], ndim), slope)
+            motifs.regulate(
+                y[6 + j],
+                _expand(theta[..., 9 + j], ndim),
+                _expand(regulation[..., 6 + j], ndim),
+                slope,
+            )
             for j in range(3)
         ]
-        inner[9] = _combine_three(regulated, _expand(theta[..., 12], ndim),
-                                  _expand(logic[..., 3], ndim), slope)
+        inner[9] = _combine_three(
+            regulated, _expand(theta[..., 12], ndim), _expand(logic[..., 3], ndim), slope
+        )
         return motifs.rate(y, inner)
 
     for _ in range(int(np.ceil(duration / time_step))):

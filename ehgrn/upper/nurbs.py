@@ -61,7 +61,9 @@ def ordered_band(points: NDArray, centre: NDArray, options: UpperLayerOptions):
     closed = empty_runs <= options.closure_gap_bins
     if not closed:
         start = _first_after_largest_gap(filled)
-        order = np.roll(np.flatnonzero(filled), -int(np.searchsorted(np.flatnonzero(filled), start)))
+        order = np.roll(
+            np.flatnonzero(filled), -int(np.searchsorted(np.flatnonzero(filled), start))
+        )
         means = sums[order] / counts[order, None]
     return means, closed
 

@@ -67,13 +67,21 @@ class PatternField:
             "candidate_points": int(len(self.candidate_points)),
             "fitness": float(self.fitness),
             "elapsed_ms": float(self.elapsed_ms),
-            "grid": {"x0": self.grid.x0, "y0": self.grid.y0, "resolution": self.grid.resolution,
-                     "nx": self.grid.nx, "ny": self.grid.ny},
+            "grid": {
+                "x0": self.grid.x0,
+                "y0": self.grid.y0,
+                "resolution": self.grid.resolution,
+                "nx": self.grid.nx,
+                "ny": self.grid.ny,
+            },
         }
 
 
 def morphogen_field(
-    targets: NDArray, obstacles: NDArray, genome: Genome, options: UpperLayerOptions,
+    targets: NDArray,
+    obstacles: NDArray,
+    genome: Genome,
+    options: UpperLayerOptions,
     grid: Grid | None = None,
 ) -> tuple[Grid, NDArray]:
     """The grid and M on it (flattened cells). The grid covers targets and obstacles."""
@@ -90,8 +98,14 @@ def morphogen_field(
     cells = grid.cell_centres()
     target_protein = protein_field(cells, targets, options.protein_sigma)
     obstacle_protein = protein_field(cells, obstacles, options.protein_sigma)
-    morphogen = morphogen_steady(target_protein, obstacle_protein, genome.theta,
-                                 genome.regulation, genome.logic, options.slope)
+    morphogen = morphogen_steady(
+        target_protein,
+        obstacle_protein,
+        genome.theta,
+        genome.regulation,
+        genome.logic,
+        options.slope,
+    )
     return grid, morphogen
 
 
@@ -119,8 +133,11 @@ def generate_patterns(
     mask = candidate_mask(morphogen, options.candidate_fraction)
     points = grid.cell_centres()[mask]
     labels = cluster_candidates(
-        points, band_components(mask, grid), max_clusters=len(targets) + 1,
-        split_ratio=options.split_ratio, sample_size=options.clustering_sample,
+        points,
+        band_components(mask, grid),
+        max_clusters=len(targets) + 1,
+        split_ratio=options.split_ratio,
+        sample_size=options.clustering_sample,
     )
     patterns = _fit_patterns(points, labels, targets, swarm_size, options)
     scored = obstacles if fitness_obstacles is None else fitness_obstacles
@@ -136,7 +153,10 @@ def generate_patterns(
 
 
 def _fit_patterns(
-    points: NDArray, labels: NDArray, targets: NDArray, swarm_size: int,
+    points: NDArray,
+    labels: NDArray,
+    targets: NDArray,
+    swarm_size: int,
     options: UpperLayerOptions,
 ) -> list[Pattern]:
     if len(points) == 0:

@@ -1,0 +1,76 @@
+"""``ehgrn`` command line: parses arguments and calls the library (contract section 2)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from ehgrn import __version__
+from ehgrn.errors import InputError, SimulationError
+
+
+def _times(text: str) -> list[float]:
+    try:
+        times = [float(item) for item in text.split(",") if item.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be comma-separated seconds, got {text!r}") from None
+    if not times or any(t < 0 or t != t for t in times):
+        raise argparse.ArgumentTypeError(f"must be non-negative seconds, got {text!r}")
+    return times
+
+
+def _pattern(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import pattern_job
+
+    result = pattern_job(arguments.scene, arguments.time, arguments.params, arguments.json,
+                         arguments.png)
+    summary = {
+        "patterns": len(result.patterns),
+        "closed": [pattern.closed for pattern in result.patterns],
+        "candidate_points": len(result.candidate_points),
+        "fitness": round(result.fitness, 4),
+        "elapsed_ms": round(result.elapsed_ms, 2),
+    }
+    print(json.dumps(summary))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ehgrn", description="EH-GRN swarm entrapment on MuJoCo physics."
+    )
+    parser.add_argument("--version", action="version", version=f"ehgrn {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    pattern = commands.add_parser(
+        "pattern", help="run the upper layer alone on a scene's targets and obstacles"
+    )
+    pattern.add_argument("scene", help="scene file (TOML)")
+    pattern.add_argument("--time", type=float, default=0.0, help="scene time in s (default 0)")
+    pattern.add_argument("--params", help="'default', 'paper' or a parameter JSON file "
+                         "(default: the scene's)")
+    pattern.add_argument("--json", help="write the patterns as JSON here")
+    pattern.add_argument("--png", help="draw the three panels of the paper's Fig. 2 here")
+    pattern.set_defaults(handler=_pattern)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    arguments = build_parser().parse_args(argv)
+    try:
+        return arguments.handler(arguments)
+    except InputError as error:
+        print(f"ehgrn: {error}", file=sys.stderr)
+        return 2
+    except SimulationError as error:
+        print(f"ehgrn: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("ehgrn: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

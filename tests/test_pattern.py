@@ -1,0 +1,130 @@
+import numpy as np
+import pytest
+
+from ehgrn.upper.candidates import candidate_mask
+from ehgrn.upper.clustering import cluster_candidates
+from ehgrn.upper.nurbs import fit_curve, ordered_band
+from ehgrn.upper.fitness import NO_CANDIDATE_FITNESS, fitness, fitness_of_masks, point_costs
+from ehgrn.upper.genome import preset
+from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
+from ehgrn.upper.pattern import generate_patterns
+from ehgrn.upper.proteins import Grid
+from ehgrn.upper.slots import share_slots
+
+PAPER = preset("paper")
+
+
+def test_two_targets_three_metres_apart_make_one_closed_pattern():
+    result = generate_patterns([[-1.5, 0], [1.5, 0]], [], PAPER, 20)
+    assert len(result.patterns) == 1
+    assert result.patterns[0].closed
+    assert sorted(result.patterns[0].targets.tolist()) == [0, 1]
+
+
+def test_two_targets_sixteen_metres_apart_make_two_patterns_sharing_the_swarm():
+    result = generate_patterns([[-8, 0], [8, 0]], [], PAPER, 20)
+    assert len(result.patterns) == 2
+    assert [len(p.slots) for p in result.patterns] == [10, 10]
+    owners = sorted(p.targets.tolist() for p in result.patterns)
+    assert owners == [[0], [1]]
+
+
+@pytest.mark.parametrize("separation", [0.0, 3.0, 6.0, 8.0])
+def test_one_connected_band_is_never_cut_in_two(separation):
+    result = generate_patterns([[-separation / 2, 0], [separation / 2, 0]], [], PAPER, 20)
+    assert len(result.patterns) == 1
+
+
+def test_an_obstacle_cutting_the_band_opens_the_curve_on_its_side():
+    result = generate_patterns([[0, 0]], [[4.5, 0]], PAPER, 20)
+    assert len(result.patterns) == 1
+    pattern = result.patterns[0]
+    assert not pattern.closed
+    angles = np.degrees(np.arctan2(pattern.slots[:, 1], pattern.slots[:, 0]))
+    assert np.all(np.abs(angles) > 30), "no slot may face the obstacle"
+
+
+def test_curve_passes_within_one_cell_of_the_candidate_band():
+    result = generate_patterns([[-1.5, 0], [1.5, 0]], [[0, 6]], PAPER, 20)
+    cell = UpperLayerOptions().resolution
+    for pattern in result.patterns:
+        gaps = np.min(
+            np.linalg.norm(pattern.curve.samples[:, None] - result.candidate_points[None], axis=2),
+            axis=1,
+        )
+        assert gaps.max() <= cell * np.sqrt(2) + 1e-9
+
+
+@pytest.mark.parametrize("swarm_size", [1, 7, 20, 33])
+def test_slot_count_equals_swarm_size(swarm_size):
+    result = generate_patterns([[-8, 0], [8, 0], [0, 12]], [], PAPER, swarm_size)
+    assert len(result.slots) == swarm_size
+
+
+def test_slots_are_evenly_spaced_on_a_closed_curve():
+    slots = generate_patterns([[0, 0]], [], PAPER, 20).slots
+    spacing = np.linalg.norm(slots - np.roll(slots, 1, axis=0), axis=1)
+    assert spacing.max() / spacing.min() < 1.1
+
+
+def test_share_slots_is_proportional_to_length():
+    assert share_slots(np.array([10.0, 10.0]), 20).tolist() == [10, 10]
+    assert share_slots(np.array([30.0, 10.0]), 20).tolist() == [15, 5]
+    assert share_slots(np.array([100.0, 1.0]), 5).tolist() == [4, 1]
+    assert share_slots(np.array([1.0, 1.0, 1.0]), 2).sum() == 2
+
+
+def test_equation_seven_against_a_hand_computed_case():
+    requirement = PatternRequirement(d_min=2, d_max=4, d_obs_min=4, k1=1, k2=2, k3=2)
+    points = np.array([[3.0, 0.0], [5.0, 0.0]])
+    targets = np.array([[0.0, 0.0]])
+    obstacles = np.array([[3.0, 4.0]])
+
+    def s(x, theta, k):
+        return 1 / (1 + np.exp(-k * (x - theta)))
+
+    # point 1: d_t = 3 (in band, A = 1), d_o = 4; point 2: d_t = 5, d_o = sqrt(20)
+    target_part = (s(3, 4, 1) + s(2, 3, 2) - 1) + (s(5, 4, 1) + s(2, 5, 2) - 0)
+    obstacle_part = s(4, 4, 2) + s(4, np.sqrt(20), 2)
+    expected = target_part / 2 + obstacle_part / 2
+    assert fitness(points, targets, obstacles, requirement) == pytest.approx(expected)
+    costs = point_costs(points, targets, obstacles, requirement)
+    masks = np.array([[True, True], [True, False], [False, False]])
+    population = fitness_of_masks(masks, *costs)
+    assert population[0] == pytest.approx(expected)
+    assert population[1] == pytest.approx(costs[0][0] + costs[1][0])
+    assert population[2] == NO_CANDIDATE_FITNESS
+
+
+def test_a_flat_field_has_no_candidate_and_gives_an_empty_pattern():
+    assert not candidate_mask(np.full(100, 0.3), 0.9).any()
+    flat = UpperLayerOptions(slope=0.0)  # every sigmoid is 1/2 everywhere
+    result = generate_patterns([[0, 0]], [], PAPER, 20, options=flat)
+    assert result.patterns == [] and len(result.candidate_points) == 0
+    assert result.fitness == NO_CANDIDATE_FITNESS and len(result.slots) == 0
+
+
+def test_a_single_candidate_point_gives_no_curve_and_no_crash():
+    point = np.array([[1.0, 2.0]])
+    labels = cluster_candidates(point, np.array([1]), 3, 0.3, 400)
+    assert labels.tolist() == [0]
+    ordered, _ = ordered_band(point, np.zeros(2), UpperLayerOptions())
+    assert fit_curve(ordered, True, UpperLayerOptions()) is None
+
+
+def test_a_handful_of_candidates_still_gives_a_full_set_of_slots():
+    options = UpperLayerOptions(candidate_fraction=1.0)
+    result = generate_patterns([[0, 0]], [], PAPER, 20, options=options)
+    assert 1 <= len(result.candidate_points) <= 16
+    assert len(result.slots) in (0, 20)
+
+
+def test_target_outside_a_given_grid_is_refused():
+    grid = Grid(0.0, 0.0, 0.1, 50, 50)
+    with pytest.raises(ValueError, match="outside"):
+        generate_patterns([[20.0, 20.0]], [], PAPER, 10, grid=grid)
+
+
+def test_non_finite_target_is_refused():
+    with pytest.raises(ValueError, match="finite"):
+        generate_patterns([[np.nan, 0.0]], [], PAPER, 10)

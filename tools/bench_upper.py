@@ -1,0 +1,52 @@
+"""Benchmark one full upper-layer regeneration (fields, M, candidates, k-means, NURBS, slots).
+
+    python tools/bench_upper.py [--repeats N]
+
+Prints the median for the reference case (two targets, one obstacle, 0.1 m cells) and how
+it grows with cell size and with the number of targets, all in one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from ehgrn.upper.genome import preset
+from ehgrn.upper.options import UpperLayerOptions
+from ehgrn.upper.pattern import generate_patterns
+
+
+def median_ms(targets, obstacles, options, repeats: int) -> tuple[float, int, int]:
+    genome = preset("default")
+    generate_patterns(targets, obstacles, genome, 20, options=options)
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        result = generate_patterns(targets, obstacles, genome, 20, options=options)
+        times.append(time.perf_counter() - started)
+    return 1000 * float(np.median(times)), result.grid.nx * result.grid.ny, len(result.patterns)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=30)
+    repeats = parser.parse_args().repeats
+    reference = ([[-1.5, 0.0], [1.5, 0.0]], [[0.0, 6.0]])
+    ms, cells, patterns = median_ms(*reference, UpperLayerOptions(), repeats)
+    print(f"reference: 2 targets + 1 obstacle, 0.1 m cells ({cells} cells, {patterns} pattern): "
+          f"median {ms:.1f} ms")
+    print("\ncell size (m) | cells  | median ms")
+    for resolution in (0.2, 0.1, 0.05):
+        ms, cells, _ = median_ms(*reference, UpperLayerOptions(resolution=resolution), repeats)
+        print(f"{resolution:13.2f} | {cells:6d} | {ms:9.1f}")
+    print("\ntargets (12 m apart, 0.1 m cells) | cells  | patterns | median ms")
+    for count in (1, 2, 4, 8):
+        targets = [[12.0 * (i % 4), 12.0 * (i // 4)] for i in range(count)]
+        ms, cells, patterns = median_ms(targets, [], UpperLayerOptions(), repeats)
+        print(f"{count:32d} | {cells:6d} | {patterns:8d} | {ms:9.1f}")
+
+
+if __name__ == "__main__":
+    main()
