@@ -24,8 +24,9 @@ def _times(text: str) -> list[float]:
 def _pattern(arguments: argparse.Namespace) -> int:
     from ehgrn.jobs import pattern_job
 
-    result = pattern_job(arguments.scene, arguments.time, arguments.params, arguments.json,
-                         arguments.png)
+    result = pattern_job(
+        arguments.scene, arguments.time, arguments.params, arguments.json, arguments.png
+    )
     summary = {
         "patterns": len(result.patterns),
         "closed": [pattern.closed for pattern in result.patterns],
@@ -34,6 +35,22 @@ def _pattern(arguments: argparse.Namespace) -> int:
         "elapsed_ms": round(result.elapsed_ms, 2),
     }
     print(json.dumps(summary))
+    return 0
+
+
+def _run(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import run_job
+
+    metrics = run_job(arguments.scene, arguments.metrics, progress=sys.stderr.isatty())
+    keys = (
+        "entrapment_ratio",
+        "max_gap_deg",
+        "pattern_count",
+        "robot_collisions",
+        "max_speed",
+        "real_time_factor",
+    )
+    print(json.dumps({key: metrics.get(key) for key in keys}))
     return 0
 
 
@@ -49,11 +66,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pattern.add_argument("scene", help="scene file (TOML)")
     pattern.add_argument("--time", type=float, default=0.0, help="scene time in s (default 0)")
-    pattern.add_argument("--params", help="'default', 'paper' or a parameter JSON file "
-                         "(default: the scene's)")
+    pattern.add_argument(
+        "--params", help="'default', 'paper' or a parameter JSON file (default: the scene's)"
+    )
     pattern.add_argument("--json", help="write the patterns as JSON here")
     pattern.add_argument("--png", help="draw the three panels of the paper's Fig. 2 here")
     pattern.set_defaults(handler=_pattern)
+
+    run = commands.add_parser("run", help="simulate a scene headless")
+    run.add_argument("scene", help="scene file (TOML)")
+    run.add_argument("--metrics", help="write the metrics JSON here")
+    run.set_defaults(handler=_run)
     return parser
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.outputs import write_json
 from ehgrn.scene import Scene, load_scene
 from ehgrn.upper.genome import resolve_genome
@@ -46,3 +47,21 @@ def pattern_job(
             title=f"{scene.name} at t = {time:g} s",
         )
     return result
+
+
+def run_job(
+    scene_path: str | Path,
+    metrics_path: str | Path | None = None,
+    progress: bool = False,
+) -> dict:
+    """Simulate a scene headless; returns its metrics and writes them if asked."""
+    from ehgrn.sim.simulation import Simulation
+
+    scene = load_scene(scene_path)
+    genome = resolve_genome(scene.params, scene.source)
+    metrics = MetricsObserver()
+    simulation = Simulation(scene, genome, observers=[metrics])
+    simulation.run(progress=progress)
+    if metrics_path:
+        write_json(metrics_path, metrics.metrics)
+    return metrics.metrics

@@ -61,4 +61,3 @@ def draw_pattern_panels(
     with atomic_path(path) as temporary:
         figure.savefig(temporary, format="png", dpi=90)
     pyplot.close(figure)
-

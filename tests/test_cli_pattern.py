@@ -26,7 +26,8 @@ def test_bad_scene_exits_2_with_one_line_and_writes_nothing(write_scene, tmp_pat
     out = tmp_path / "never.json"
     process = subprocess.run(
         [sys.executable, "-m", "ehgrn.cli", "pattern", str(scene), "--json", str(out)],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     assert process.returncode == 2
     lines = process.stderr.strip().splitlines()

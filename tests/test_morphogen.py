@@ -27,15 +27,17 @@ def test_settled_ode_agrees_with_steady_state():
 
 def test_population_axis_matches_one_genome_at_a_time():
     target_protein, obstacle_protein = _proteins()
-    population = np.random.default_rng(2).uniform(0, 1, size=(7, 26)) * np.r_[
-        [1, 1, 1, 1, 1, 1, 2, 2, 2, 1, 1, 1, 2], np.ones(13)
-    ]
+    population = (
+        np.random.default_rng(2).uniform(0, 1, size=(7, 26))
+        * np.r_[[1, 1, 1, 1, 1, 1, 2, 2, 2, 1, 1, 1, 2], np.ones(13)]
+    )
     theta, regulation, logic = decode(population)
     together = morphogen_steady(target_protein, obstacle_protein, theta, regulation, logic, 6.0)
     assert together.shape == (7, len(target_protein))
     for member in range(7):
-        alone = morphogen_steady(target_protein, obstacle_protein, theta[member],
-                                 regulation[member], logic[member], 6.0)
+        alone = morphogen_steady(
+            target_protein, obstacle_protein, theta[member], regulation[member], logic[member], 6.0
+        )
         assert np.allclose(together[member], alone)
 
 

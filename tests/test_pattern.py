@@ -3,9 +3,9 @@ import pytest
 
 from ehgrn.upper.candidates import candidate_mask
 from ehgrn.upper.clustering import cluster_candidates
-from ehgrn.upper.nurbs import fit_curve, ordered_band
 from ehgrn.upper.fitness import NO_CANDIDATE_FITNESS, fitness, fitness_of_masks, point_costs
 from ehgrn.upper.genome import preset
+from ehgrn.upper.nurbs import fit_curve, ordered_band
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import generate_patterns
 from ehgrn.upper.proteins import Grid

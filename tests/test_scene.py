@@ -16,8 +16,11 @@ def test_minimal_scene_takes_documented_defaults():
 
 
 def test_path_interpolates_and_holds_its_last_point():
-    scene = parse_scene(MINIMAL_SCENE.replace(
-        "position = [0.0, 0.0]", "path = [[0.0, 0.0, 0.0], [10.0, 10.0, -10.0]]"))
+    scene = parse_scene(
+        MINIMAL_SCENE.replace(
+            "position = [0.0, 0.0]", "path = [[0.0, 0.0, 0.0], [10.0, 10.0, -10.0]]"
+        )
+    )
     assert np.allclose(scene.target_positions(5.0), [[5.0, -5.0]])
     assert np.allclose(scene.target_positions(99.0), [[10.0, -10.0]])
 
@@ -40,16 +43,31 @@ def test_every_shipped_scene_is_valid():
         (lambda t: t.replace("count = 4", "count = 0"), "swarm.count", ">= 1"),
         (lambda t: "colour = 3\n" + t, "colour", "not a known key"),
         (lambda t: t + "colour = 3\n", "targets[0].colour", "not a known key"),
-        (lambda t: t.replace("position = [0.0, 0.0]", "position = [0.0]"), "targets[0].position",
-         "[x, y]"),
-        (lambda t: t.replace("position = [0.0, 0.0]",
-                             "path = [[1.0, 0.0, 0.0], [1.0, 2.0, 0.0]]"), "targets[0].path",
-         "increasing"),
-        (lambda t: t.replace("spawn = { center = [0.0, -6.0], radius = 1.0 }",
-                             "positions = [[0.0, 0.0, 0.0]]"), "swarm.positions", "count is 4"),
+        (
+            lambda t: t.replace("position = [0.0, 0.0]", "position = [0.0]"),
+            "targets[0].position",
+            "[x, y]",
+        ),
+        (
+            lambda t: t.replace(
+                "position = [0.0, 0.0]", "path = [[1.0, 0.0, 0.0], [1.0, 2.0, 0.0]]"
+            ),
+            "targets[0].path",
+            "increasing",
+        ),
+        (
+            lambda t: t.replace(
+                "spawn = { center = [0.0, -6.0], radius = 1.0 }", "positions = [[0.0, 0.0, 0.0]]"
+            ),
+            "swarm.positions",
+            "count is 4",
+        ),
         (lambda t: t + "[pattern]\nd_min = 5.0\n", "pattern.d_max", "exceed"),
-        (lambda t: t + "[[obstacles]]\nradius = 0.0\nposition = [1.0, 1.0]\n",
-         "obstacles[0].radius", "> 0"),
+        (
+            lambda t: t + "[[obstacles]]\nradius = 0.0\nposition = [1.0, 1.0]\n",
+            "obstacles[0].radius",
+            "> 0",
+        ),
         (lambda t: t + "[rates]\ncontrol_hz = 30.0\n", "rates.control_hz", "whole number"),
         (lambda t: t.replace("[[targets]]\nposition = [0.0, 0.0]\n", ""), "targets", "at least 1"),
     ],

@@ -35,8 +35,10 @@ def main() -> None:
     repeats = parser.parse_args().repeats
     reference = ([[-1.5, 0.0], [1.5, 0.0]], [[0.0, 6.0]])
     ms, cells, patterns = median_ms(*reference, UpperLayerOptions(), repeats)
-    print(f"reference: 2 targets + 1 obstacle, 0.1 m cells ({cells} cells, {patterns} pattern): "
-          f"median {ms:.1f} ms")
+    print(
+        f"reference: 2 targets + 1 obstacle, 0.1 m cells ({cells} cells, {patterns} pattern): "
+        f"median {ms:.1f} ms"
+    )
     print("\ncell size (m) | cells  | median ms")
     for resolution in (0.2, 0.1, 0.05):
         ms, cells, _ = median_ms(*reference, UpperLayerOptions(resolution=resolution), repeats)

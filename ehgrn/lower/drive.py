@@ -1,0 +1,38 @@
+"""From a commanded planar velocity to differential-drive wheel speeds (a unicycle conversion).
+
+The robot turns toward the commanded direction and moves forward by the part of the command
+along its heading; both wheel rims stay within the speed cap, so the body does too.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+def wheel_speeds(
+    velocity: NDArray,
+    headings: NDArray,
+    max_speed: float,
+    axle_length: float,
+    wheel_radius: float,
+    turn_gain: float = 6.0,
+    arrival_speed: float = 0.0,
+) -> tuple[NDArray, NDArray]:
+    """Left and right wheel angular speeds (rad/s) for commanded velocities (N, 2, m/s).
+
+    ``headings`` (N,) rad; ``turn_gain`` (1/s) turns heading error into yaw rate; commands
+    slower than ``arrival_speed`` (m/s) stop the wheels.
+    """
+    speed = np.linalg.norm(velocity, axis=1)
+    error = np.arctan2(velocity[:, 1], velocity[:, 0]) - headings
+    error = (error + np.pi) % (2 * np.pi) - np.pi
+    forward = np.minimum(speed, max_speed) * np.maximum(np.cos(error), 0.0)
+    yaw_rate = turn_gain * error
+    left = forward - 0.5 * axle_length * yaw_rate
+    right = forward + 0.5 * axle_length * yaw_rate
+    scale = np.maximum(1.0, np.maximum(np.abs(left), np.abs(right)) / max_speed)
+    stopped = speed < arrival_speed
+    left = np.where(stopped, 0.0, left / scale)
+    right = np.where(stopped, 0.0, right / scale)
+    return left / wheel_radius, right / wheel_radius

@@ -1,0 +1,70 @@
+"""The lower-layer GRN that drives each robot onto its slot (paper Section III.B, Eqs. 13-19).
+
+Vectorised over robots: every array has a leading robot axis. G is the robot's position (m),
+P its internal state; the paper's constants a, m, c, r, b come from its Section IV.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True)
+class LowerLayerOptions:
+    """Constants of Eqs. 13-17 (paper Section IV) and the two the paper leaves open."""
+
+    a: float = field(default=6.4986, metadata={"description": "gain of z on dG/dt, Eq. 13"})
+    m: float = field(default=4.2417, metadata={"description": "gain of P on dG/dt, Eq. 13"})
+    c: float = field(default=9.9003, metadata={"description": "decay of P, Eq. 14"})
+    r: float = field(default=4.2886, metadata={"description": "gain of f(z) on dP/dt, Eq. 14"})
+    b: float = field(default=3.5392, metadata={"description": "gain of D on dP/dt, Eq. 14"})
+    alpha: float = field(default=2.0, metadata={"description": "slope of f(z), Eq. 17 (1/m)"})
+    arrival_speed: float = field(
+        default=0.02, metadata={"description": "commands below this speed (m/s) stop the wheels"}
+    )
+
+
+def sigmoid_shape(z: NDArray, alpha: float) -> NDArray:
+    """Eq. 17, ``(1 - exp(alpha z)) / (1 + exp(alpha z))``, i.e. ``-tanh(alpha z / 2)``."""
+    return -np.tanh(0.5 * alpha * z)
+
+
+def diffusion(
+    positions: NDArray, neighbour_positions: NDArray, neighbour_mask: NDArray[np.bool_]
+) -> NDArray:
+    """Eqs. 15-16: the sum of unit vectors pointing away from each neighbour within r_n.
+
+    ``positions`` (N, 2); ``neighbour_positions`` (K, 2) are the robots and obstacles that can
+    be neighbours; ``neighbour_mask`` (N, K) says which are within r_n of each robot.
+    """
+    offsets = positions[:, None, :] - neighbour_positions[None, :, :]
+    distances = np.linalg.norm(offsets, axis=2)
+    usable = neighbour_mask & (distances > 1e-9)
+    units = np.where(usable[..., None], offsets / np.maximum(distances, 1e-9)[..., None], 0.0)
+    return units.sum(axis=1)
+
+
+def grn_step(
+    positions: NDArray,
+    internal_state: NDArray,
+    slots: NDArray,
+    diffused: NDArray,
+    options: LowerLayerOptions,
+    time_step: float,
+) -> tuple[NDArray, NDArray]:
+    """One control step of Eqs. 13-14 for every robot.
+
+    ``positions`` G (N, 2, m), ``internal_state`` P (N, 2), ``slots`` C(u_i) (N, 2, m),
+    ``diffused`` D (N, 2). Returns the commanded velocity dG/dt (N, 2, m/s) and the next P
+    (explicit Euler over ``time_step`` s). Robots without a slot (NaN) get only diffusion.
+    """
+    z = positions - slots
+    has_slot = np.all(np.isfinite(z), axis=1, keepdims=True)
+    z = np.where(has_slot, z, 0.0)
+    shaped = np.where(has_slot, sigmoid_shape(z, options.alpha), 0.0)
+    velocity = -options.a * z + options.m * internal_state
+    rate = -options.c * internal_state + options.r * shaped + options.b * diffused
+    return velocity, internal_state + time_step * rate

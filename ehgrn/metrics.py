@@ -1,0 +1,119 @@
+"""Entrapment metrics (contract section 3), from the sampled state of a run.
+
+One function serves ``ehgrn run --metrics`` and ``ehgrn metrics FILE.mcap``: both feed it
+the same ``MetricSample`` rows. Definitions are in docs/metrics.md.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+CONVERGENCE_ERROR = 0.5  # m
+
+
+@dataclass(frozen=True)
+class MetricSample:
+    """The part of a sample the metrics need (all that a log must keep)."""
+
+    time: float
+    positions: NDArray  # (N, 2)
+    steering_to: NDArray  # (N, 2), NaN where none
+    active: NDArray[np.bool_]
+    target_positions: NDArray  # (T, 2)
+    pattern_count: int
+    new_robot_contacts: int
+    max_speed_since_last: float
+    min_clearance_since_last: float | None
+
+
+def entrapped_fraction(positions: NDArray, targets: NDArray, d_min: float, d_max: float) -> float:
+    """Fraction of robots whose nearest target lies within [d_min, d_max] (m)."""
+    nearest = np.min(np.linalg.norm(positions[:, None] - targets[None], axis=2), axis=1)
+    return float(np.mean((nearest >= d_min) & (nearest <= d_max)))
+
+
+def largest_gaps(positions: NDArray, targets: NDArray, radius: float) -> NDArray:
+    """Per target, the largest angular gap (deg) between robots within ``radius`` of it."""
+    gaps = []
+    for target in targets:
+        offsets = positions - target
+        near = np.hypot(offsets[:, 0], offsets[:, 1]) <= radius
+        if near.sum() < 2:
+            gaps.append(360.0)
+            continue
+        angles = np.sort(np.degrees(np.arctan2(offsets[near, 1], offsets[near, 0])))
+        steps = np.diff(np.concatenate([angles, [angles[0] + 360.0]]))
+        gaps.append(float(steps.max()))
+    return np.array(gaps)
+
+
+def tracking_error(sample: MetricSample) -> float:
+    """Mean distance (m) of the active robots to the slots they steer to (NaN: none steer)."""
+    steering = sample.active & np.all(np.isfinite(sample.steering_to), axis=1)
+    if not steering.any():
+        return float("nan")
+    return float(
+        np.mean(np.linalg.norm(sample.positions[steering] - sample.steering_to[steering], axis=1))
+    )
+
+
+def compute_metrics(
+    samples: Sequence[MetricSample],
+    scene_name: str,
+    duration: float,
+    d_min: float,
+    d_max: float,
+    has_obstacles: bool,
+    wall_time: float | None = None,
+) -> dict:
+    """Every key of the contract's section 3, plus per-target gaps and time in band."""
+    if not samples:
+        raise ValueError("no samples to compute metrics from")
+    final_start = duration * 0.75
+    final = [s for s in samples if s.time >= final_start - 1e-9]
+    entrapment = [entrapped_fraction(s.positions, s.target_positions, d_min, d_max) for s in final]
+    last = samples[-1]
+    gaps = largest_gaps(last.positions, last.target_positions, 2 * d_max)
+    errors = np.array([tracking_error(s) for s in samples])
+    final_errors = np.array([tracking_error(s) for s in final])
+    below = np.isfinite(errors) & (errors < CONVERGENCE_ERROR)
+    convergence = None
+    if below[-1]:
+        never_after = np.flatnonzero(~below)
+        first = 0 if len(never_after) == 0 else never_after[-1] + 1
+        convergence = float(samples[first].time)
+    clearances = [
+        s.min_clearance_since_last for s in samples if s.min_clearance_since_last is not None
+    ]
+    metrics = {
+        "scene": scene_name,
+        "duration": float(duration),
+        "robots": int(len(last.positions)),
+        "entrapment_ratio": float(np.mean(entrapment)),
+        "max_gap_deg": float(gaps.max()),
+        "pattern_count": int(last.pattern_count),
+        "min_obstacle_clearance": (
+            float(min(clearances)) if has_obstacles and clearances else None
+        ),
+        "robot_collisions": int(sum(s.new_robot_contacts for s in samples)),
+        "max_speed": float(max(s.max_speed_since_last for s in samples)),
+        "tracking_error": (
+            float(np.nanmean(final_errors)) if np.isfinite(final_errors).any() else None
+        ),
+        "convergence_time": convergence,
+        "gap_deg_per_target": [float(g) for g in gaps],
+        "time_in_band": float(
+            np.mean(
+                [entrapped_fraction(s.positions, s.target_positions, d_min, d_max) for s in samples]
+            )
+        ),
+        "samples": len(samples),
+    }
+    if wall_time is not None:
+        metrics["wall_time"] = float(wall_time)
+        metrics["real_time_factor"] = float(last.time / wall_time) if wall_time > 0 else None
+    return metrics

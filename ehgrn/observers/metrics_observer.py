@@ -1,0 +1,44 @@
+"""Collects the metric rows of a run beside the loop (never inside the controller)."""
+
+from __future__ import annotations
+
+from ehgrn.metrics import MetricSample, compute_metrics
+from ehgrn.samples import Sample
+
+
+def metric_row(sample: Sample) -> MetricSample:
+    return MetricSample(
+        time=sample.time,
+        positions=sample.positions,
+        steering_to=sample.steering_to,
+        active=sample.active,
+        target_positions=sample.target_positions,
+        pattern_count=sample.pattern_count,
+        new_robot_contacts=sample.new_robot_contacts,
+        max_speed_since_last=sample.max_speed_since_last,
+        min_clearance_since_last=sample.min_clearance_since_last,
+    )
+
+
+class MetricsObserver:
+    def __init__(self) -> None:
+        self.rows: list[MetricSample] = []
+        self.metrics: dict | None = None
+
+    def start(self, simulation) -> None:
+        self.rows.clear()
+
+    def sample(self, sample: Sample) -> None:
+        self.rows.append(metric_row(sample))
+
+    def finish(self, simulation) -> None:
+        scene = simulation.scene
+        self.metrics = compute_metrics(
+            self.rows,
+            scene.name,
+            scene.duration,
+            scene.requirement.d_min,
+            scene.requirement.d_max,
+            bool(scene.obstacles),
+            getattr(simulation, "wall_time", None),
+        )

@@ -1,0 +1,36 @@
+"""The sampled state of a run: what the simulator hands its observers at the log rate.
+
+Quantities that a sample instant could miss (contacts, peak speed, closest obstacle
+approach) are accumulated at the control rate since the previous sample and carried here,
+so that metrics from a log equal metrics from the run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ehgrn.upper.pattern import PatternField
+
+
+@dataclass(frozen=True)
+class Sample:
+    time: float  # s
+    positions: NDArray  # (N, 2) m
+    headings: NDArray  # (N,) rad
+    speeds: NDArray  # (N,) m/s, planar
+    steering_to: NDArray  # (N, 2) m, the slot each robot steers to (NaN: none)
+    internal_state: NDArray  # (N, 2), P of Eq. 14
+    organising: NDArray[np.bool_]  # (N,)
+    has_pattern: NDArray[np.bool_]  # (N,)
+    active: NDArray[np.bool_]  # (N,)
+    target_positions: NDArray  # (T, 2) m
+    obstacle_positions: NDArray  # (O, 2) m
+    obstacle_radii: NDArray  # (O,) m
+    pattern_count: int
+    pattern: PatternField | None  # the leading pattern, when regenerated since the last sample
+    new_robot_contacts: int
+    max_speed_since_last: float  # m/s
+    min_clearance_since_last: float | None  # m, robot surface to obstacle surface

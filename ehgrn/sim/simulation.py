@@ -1,0 +1,279 @@
+"""The simulator: it adapts the pure controllers to MuJoCo (dm_control-style runner).
+
+Each control step it fills ``Sensing`` from the physics, asks the controller for wheel
+speeds, writes them to the actuators and steps the physics a whole number of times. The
+upper layer runs every ``control/upper`` control steps. Observers receive a ``Sample`` at
+the log rate and never touch the physics.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from ehgrn.errors import SimulationError
+from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
+from ehgrn.lower.grn import LowerLayerOptions
+from ehgrn.samples import Sample
+from ehgrn.scene import Scene
+from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build_arena, spawn_poses
+from ehgrn.upper.genome import Genome, resolve_genome
+from ehgrn.upper.options import UpperLayerOptions
+
+
+class Observer(Protocol):
+    """Watches a run: ``start`` once, ``sample`` at the log rate, ``finish`` always."""
+
+    def start(self, simulation: Simulation) -> None: ...
+
+    def sample(self, sample: Sample) -> None: ...
+
+    def finish(self, simulation: Simulation) -> None: ...
+
+
+def whole_ratio(fast: float, slow: float, what: str) -> int:
+    ratio = fast / slow
+    if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
+        raise ValueError(f"{what}: {fast:g} Hz is not a whole multiple of {slow:g} Hz")
+    return int(round(ratio))
+
+
+@dataclass
+class RunSummary:
+    samples: int
+    wall_time: float  # s, the simulation loop alone
+    sim_time: float  # s
+
+
+class Simulation:
+    """One scene on MuJoCo physics, driven by the EH-GRN controllers."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        genome: Genome | None = None,
+        upper_options: UpperLayerOptions | None = None,
+        lower_options: LowerLayerOptions | None = None,
+        observers: Sequence[Observer] = (),
+    ) -> None:
+        self.scene = scene
+        self.genome = genome or resolve_genome(scene.params, scene.source)
+        self.rng = np.random.default_rng(scene.seed)
+        self.start_poses = spawn_poses(scene, self.rng)
+        self.arena: Arena = build_arena(scene, self.start_poses)
+        self.model = self.arena.model
+        self.data = mujoco.MjData(self.model)
+        rates = scene.rates
+        self.physics_per_control = whole_ratio(rates.physics, rates.control, "control rate")
+        self.controls_per_upper = whole_ratio(rates.control, rates.upper, "upper-layer rate")
+        self.physics_per_log = whole_ratio(rates.physics, rates.log, "log rate")
+        self.control_period = 1.0 / rates.control
+        self.controller = SwarmController(
+            scene.robot_count,
+            self.genome,
+            ControllerSettings(
+                max_speed=scene.max_speed,
+                neighbourhood_radius=scene.neighbourhood_radius,
+                control_period=self.control_period,
+                axle_length=AXLE_LENGTH,
+                wheel_radius=WHEEL_RADIUS,
+                obstacles_in_upper_layer=scene.obstacles_in_upper_layer,
+            ),
+            scene.requirement,
+            upper_options,
+            lower_options,
+        )
+        self.observers = list(observers)
+        self.active = np.ones(scene.robot_count, dtype=bool)
+        self._failure_times = [(f.time, np.array(f.robots)) for f in scene.failures]
+        self._shell_to_robot = np.full(self.model.ngeom, -1, dtype=np.int64)
+        self._shell_to_robot[self.arena.robot_shell_geoms] = np.arange(scene.robot_count)
+        self._obstacle_geom = np.zeros(self.model.ngeom, dtype=bool)
+        self._obstacle_geom[self.arena.obstacle_geoms] = True
+        self.reset()
+
+    # State -------------------------------------------------------------------------------
+    def reset(self) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        self.controller.reset(np.random.default_rng(self.scene.seed))
+        self.active[:] = True
+        self._move_mocap(0.0)
+        mujoco.mj_forward(self.model, self.data)
+        self._contacts_now: set[tuple[int, int]] = set()
+        self._reset_window()
+
+    def _reset_window(self) -> None:
+        self._new_contacts = 0
+        self._window_max_speed = 0.0
+        self._window_clearance = np.inf
+        self._fresh_pattern = False
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def poses(self) -> tuple[NDArray, NDArray]:
+        """Planar positions (N, 2, m) and headings (N,, rad) read from the free joints."""
+        qpos = self.data.qpos
+        adr = self.arena.robot_qpos
+        positions = np.column_stack([qpos[adr], qpos[adr + 1]])
+        w, z = qpos[adr + 3], qpos[adr + 6]
+        x, y = qpos[adr + 4], qpos[adr + 5]
+        headings = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return positions, headings
+
+    def planar_speeds(self) -> NDArray:
+        adr = self.arena.robot_qvel
+        return np.hypot(self.data.qvel[adr], self.data.qvel[adr + 1])
+
+    def _move_mocap(self, at: float) -> None:
+        if len(self.arena.target_mocap):
+            self.data.mocap_pos[self.arena.target_mocap, :2] = self.scene.target_positions(at)
+        if len(self.arena.obstacle_mocap):
+            self.data.mocap_pos[self.arena.obstacle_mocap, :2] = self.scene.obstacle_positions(at)
+
+    def sense(self) -> Sensing:
+        """Fill the robots' sensor and radio arrays from the physics."""
+        scene, now = self.scene, self.time
+        positions, headings = self.poses()
+        targets = scene.target_positions(now)
+        obstacles = scene.obstacle_positions(now)
+        to_targets = np.linalg.norm(positions[:, None] - targets[None], axis=2)
+        to_obstacles = np.linalg.norm(positions[:, None] - obstacles[None], axis=2)
+        gaps = np.linalg.norm(positions[:, None] - positions[None], axis=2)
+        links = (gaps <= scene.comm_range) & self.active[:, None] & self.active[None, :]
+        np.fill_diagonal(links, False)
+        return Sensing(
+            time=now,
+            positions=positions,
+            headings=headings,
+            active=self.active.copy(),
+            target_positions=targets,
+            target_visible=to_targets <= scene.sensing_range,
+            obstacle_positions=obstacles,
+            obstacle_radii=scene.obstacle_radii,
+            obstacle_visible=to_obstacles - scene.obstacle_radii[None] <= scene.sensing_range,
+            radio_links=links,
+        )
+
+    # Loop --------------------------------------------------------------------------------
+    def _apply_failures(self) -> None:
+        for at, robots in self._failure_times:
+            if at <= self.time + 1e-9:
+                self.active[robots] = False
+
+    def control_step(self, index: int) -> None:
+        self._apply_failures()
+        sensing = self.sense()
+        if index % self.controls_per_upper == 0:
+            self.controller.update_patterns(sensing)
+            self._fresh_pattern = True
+        left, right = self.controller.control_step(sensing)
+        ctrl = self.data.ctrl
+        ctrl[self.arena.left_actuators] = left
+        ctrl[self.arena.right_actuators] = right
+        self._move_mocap(self.time + self.control_period / 2)
+        mujoco.mj_step(self.model, self.data, self.physics_per_control)
+        self._check_physics()
+        self._observe_contacts()
+
+    def _check_physics(self) -> None:
+        bad = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        if bad or not np.all(np.isfinite(self.data.qpos)):
+            raise SimulationError(
+                f"{self.scene.source}: physics diverged at t = {self.time:.3f} s "
+                "(NaN or MuJoCo instability warning); no result was written"
+            )
+        self._window_max_speed = max(self._window_max_speed, float(self.planar_speeds().max()))
+
+    def _observe_contacts(self) -> None:
+        contacts = self.data.contact[: self.data.ncon]
+        first = self._shell_to_robot[contacts.geom1]
+        second = self._shell_to_robot[contacts.geom2]
+        touching = (first >= 0) & (second >= 0) & (contacts.dist <= 0)
+        pairs = {
+            (int(min(a, b)), int(max(a, b)))
+            for a, b in zip(first[touching], second[touching], strict=True)
+        }
+        self._new_contacts += len(pairs - self._contacts_now)
+        self._contacts_now = pairs
+        if len(self.arena.obstacle_geoms):
+            positions, _ = self.poses()
+            obstacles = self.scene.obstacle_positions(self.time)
+            clearance = (
+                np.linalg.norm(positions[:, None] - obstacles[None], axis=2)
+                - self.scene.obstacle_radii[None]
+                - BODY_RADIUS
+            )
+            self._window_clearance = min(self._window_clearance, float(clearance.min()))
+
+    def make_sample(self) -> Sample:
+        positions, headings = self.poses()
+        pattern = self.controller.leading_pattern
+        sample = Sample(
+            time=self.time,
+            positions=positions,
+            headings=headings,
+            speeds=self.planar_speeds(),
+            steering_to=self.controller.steering_to.copy(),
+            internal_state=self.controller.internal_state.copy(),
+            organising=self.controller.organising.copy(),
+            has_pattern=self.controller.pattern_of >= 0,
+            active=self.active.copy(),
+            target_positions=self.scene.target_positions(self.time),
+            obstacle_positions=self.scene.obstacle_positions(self.time),
+            obstacle_radii=self.scene.obstacle_radii,
+            pattern_count=len(pattern.patterns) if pattern else 0,
+            pattern=pattern if self._fresh_pattern else None,
+            new_robot_contacts=self._new_contacts,
+            max_speed_since_last=self._window_max_speed,
+            min_clearance_since_last=(
+                self._window_clearance if np.isfinite(self._window_clearance) else None
+            ),
+        )
+        self._reset_window()
+        return sample
+
+    def run(self, progress: bool = False) -> RunSummary:
+        """Simulate the whole scene. Observers always get ``finish``, even on errors."""
+        controls = int(round(self.scene.duration * self.scene.rates.control))
+        controls_per_log = max(1, self.physics_per_log // self.physics_per_control)
+        bar = _progress(controls, self.scene.name) if progress else None
+        samples = 0
+        for observer in self.observers:
+            observer.start(self)
+        started = time.perf_counter()
+        try:
+            self._publish(self.make_sample())
+            samples += 1
+            for index in range(controls):
+                self.control_step(index)
+                if (index + 1) % controls_per_log == 0:
+                    self._publish(self.make_sample())
+                    samples += 1
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            wall = time.perf_counter() - started
+            self.wall_time = wall
+            if bar is not None:
+                bar.close()
+            for observer in self.observers:
+                observer.finish(self)
+        return RunSummary(samples=samples, wall_time=wall, sim_time=self.time)
+
+    def _publish(self, sample: Sample) -> None:
+        for observer in self.observers:
+            observer.sample(sample)
+
+
+def _progress(total: int, name: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=name, unit="step", leave=False, dynamic_ncols=True)
