@@ -50,7 +50,7 @@ class Failure:
 class Rates:
     """Loop rates (Hz): physics > control > upper layer, each a whole multiple of the next."""
 
-    physics: float = 500.0
+    physics: float = 200.0
     control: float = 20.0
     upper: float = 2.0
     log: float = 10.0
@@ -75,7 +75,7 @@ class Scene:
     params: str
     rates: Rates = field(default_factory=Rates)
     failures: tuple[Failure, ...] = ()
-    neighbourhood_radius: float = 1.0  # m, r_n of Eqs. 15-16
+    neighbourhood_radius: float = 0.4  # m, r_n of Eqs. 15-16
     source: str = "<scene>"
     text: str = ""
 
@@ -250,7 +250,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     sensing_range = swarm.number("sensing_range", 10.0, positive=True)
     comm_range = swarm.number("comm_range", 5.0, positive=True)
     max_speed = swarm.number("max_speed", 0.8, positive=True)
-    neighbourhood_radius = swarm.number("neighbourhood_radius", 1.0, positive=True)
+    neighbourhood_radius = swarm.number("neighbourhood_radius", 0.4, positive=True)
     swarm.finish()
 
     targets = []
@@ -281,7 +281,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
 
     rates_table = _Fields(root.raw("rates", {}), source, "rates")
     rates = Rates(
-        physics=rates_table.number("physics_hz", 500.0, positive=True),
+        physics=rates_table.number("physics_hz", 200.0, positive=True),
         control=rates_table.number("control_hz", 20.0, positive=True),
         upper=rates_table.number("upper_hz", 2.0, positive=True),
         log=rates_table.number("log_hz", 10.0, positive=True),

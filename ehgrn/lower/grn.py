@@ -22,6 +22,10 @@ class LowerLayerOptions:
     r: float = field(default=4.2886, metadata={"description": "gain of f(z) on dP/dt, Eq. 14"})
     b: float = field(default=3.5392, metadata={"description": "gain of D on dP/dt, Eq. 14"})
     alpha: float = field(default=2.0, metadata={"description": "slope of f(z), Eq. 17 (1/m)"})
+    attraction_limit: float = field(
+        default=0.12,
+        metadata={"description": "|z| is saturated here (m) so that far slots do not drown D"},
+    )
     arrival_speed: float = field(
         default=0.02, metadata={"description": "commands below this speed (m/s) stop the wheels"}
     )
@@ -60,10 +64,14 @@ def grn_step(
     ``positions`` G (N, 2, m), ``internal_state`` P (N, 2), ``slots`` C(u_i) (N, 2, m),
     ``diffused`` D (N, 2). Returns the commanded velocity dG/dt (N, 2, m/s) and the next P
     (explicit Euler over ``time_step`` s). Robots without a slot (NaN) get only diffusion.
+    z is saturated at ``attraction_limit``: beyond it a robot heads for its slot at full
+    command while D can still turn it away from a neighbour (docs/model.md).
     """
     z = positions - slots
     has_slot = np.all(np.isfinite(z), axis=1, keepdims=True)
     z = np.where(has_slot, z, 0.0)
+    length = np.linalg.norm(z, axis=1, keepdims=True)
+    z = z * np.minimum(1.0, options.attraction_limit / np.maximum(length, 1e-12))
     shaped = np.where(has_slot, sigmoid_shape(z, options.alpha), 0.0)
     velocity = -options.a * z + options.m * internal_state
     rate = -options.c * internal_state + options.r * shaped + options.b * diffused

@@ -27,6 +27,15 @@ from ehgrn.upper.genome import Genome, resolve_genome
 from ehgrn.upper.options import UpperLayerOptions
 
 
+#: MuJoCo's warnings that mean the state was garbage (it resets the state and goes on).
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
+
+
 class Observer(Protocol):
     """Watches a run: ``start`` once, ``sample`` at the log rate, ``finish`` always."""
 
@@ -184,7 +193,7 @@ class Simulation:
         self._observe_contacts()
 
     def _check_physics(self) -> None:
-        bad = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        bad = sum(self.data.warning[kind].number for kind in _INSTABILITY_WARNINGS)
         if bad or not np.all(np.isfinite(self.data.qpos)):
             raise SimulationError(
                 f"{self.scene.source}: physics diverged at t = {self.time:.3f} s "

@@ -22,18 +22,26 @@ def _expand(parameter: NDArray, field_ndim: int) -> NDArray:
 
 
 def _combine_three(inputs: list[FloatArray], theta: NDArray, logic: NDArray, slope: float):
-    """c_4 over the three regulated genes: AND multiplies, OR sums, XOR is "exactly one high"."""
+    """c_4 over the three regulated genes: AND multiplies, OR sums, XOR is "exactly one high".
+
+    Only the gates some genome uses are computed.
+    """
     first, second, third = inputs
-    conjunction = motifs.sigmoid(first * second * third, theta, slope)
-    disjunction = motifs.sigmoid(first + second + third, theta, slope)
-    exclusive = sum(
-        motifs.sigmoid(
-            inputs[j] * np.prod([1.0 - inputs[k] for k in range(3) if k != j], axis=0), theta, slope
+    result = np.zeros(np.broadcast_shapes(np.shape(first), np.shape(logic)))
+    if np.any(logic == Logic.AND):
+        result = np.where(logic == Logic.AND, motifs.sigmoid(first * second * third, theta, slope),
+                          result)
+    if np.any(logic == Logic.OR):
+        result = np.where(logic == Logic.OR, motifs.sigmoid(first + second + third, theta, slope),
+                          result)
+    if np.any(logic == Logic.XOR):
+        exclusive = sum(
+            motifs.sigmoid(inputs[j] * np.prod([1.0 - inputs[k] for k in range(3) if k != j],
+                                               axis=0), theta, slope)
+            for j in range(3)
         )
-        for j in range(3)
-    )
-    result = np.where(logic == Logic.AND, conjunction, disjunction)
-    return np.where(logic == Logic.XOR, exclusive, result)
+        result = np.where(logic == Logic.XOR, exclusive, result)
+    return result
 
 
 def gene_layer(

@@ -74,11 +74,18 @@ def xor_gate(g1: ArrayLike, g2: ArrayLike, theta: ArrayLike, slope: float) -> Fl
 def combine(
     g1: ArrayLike, g2: ArrayLike, theta: ArrayLike, logic: ArrayLike, slope: float
 ) -> FloatArray:
-    """Steady state of the two-input regulation chosen by ``logic`` (a ``Logic`` value or array)."""
+    """Steady state of the two-input regulation chosen by ``logic`` (a ``Logic`` value or array).
+
+    Only the gates that ``logic`` uses are computed.
+    """
     logic = np.asarray(logic)
-    result = np.where(logic == Logic.AND, and_gate(g1, g2, theta, slope), 0.0)
-    result = np.where(logic == Logic.OR, or_gate(g1, g2, theta, slope), result)
-    return np.where(logic == Logic.XOR, xor_gate(g1, g2, theta, slope), result)
+    shape = np.broadcast_shapes(np.shape(g1), np.shape(g2), logic.shape)
+    result = np.zeros(shape)
+    for gate, function in ((Logic.AND, and_gate), (Logic.OR, or_gate), (Logic.XOR, xor_gate)):
+        chosen = logic == gate
+        if np.any(chosen):
+            result = np.where(chosen, function(g1, g2, theta, slope), result)
+    return result
 
 
 def rate(y: ArrayLike, steady_state: ArrayLike) -> FloatArray:

@@ -1,0 +1,134 @@
+import numpy as np
+import pytest
+
+from ehgrn.errors import SimulationError
+from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
+from ehgrn.lower.drive import wheel_speeds
+from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
+from ehgrn.observers.metrics_observer import MetricsObserver
+from ehgrn.scene import parse_scene
+from ehgrn.sim.simulation import Simulation
+from ehgrn.upper.genome import preset
+
+SETTINGS = ControllerSettings(max_speed=0.8, neighbourhood_radius=0.4, control_period=0.05,
+                              axle_length=0.053, wheel_radius=0.0205)
+
+
+def _scene(robots: str, extra: str = "", duration: float = 20.0, speed: float = 0.8):
+    return parse_scene(f"""
+name = "test"
+duration = {duration}
+[swarm]
+count = {robots.count("[") - 1}
+positions = {robots}
+max_speed = {speed}
+[[targets]]
+position = [0.0, 0.0]
+{extra}
+""")
+
+
+def _run(scene):
+    metrics = MetricsObserver()
+    simulation = Simulation(scene, preset("paper"), observers=[metrics])
+    simulation.run()
+    return simulation, metrics.metrics
+
+
+def test_one_robot_reaches_its_slot_and_never_exceeds_the_cap():
+    simulation, metrics = _run(_scene("[[-6.0, -3.0, 0.0]]", speed=0.5))
+    positions, _ = simulation.poses()
+    slot = simulation.controller.steering_to[0]
+    assert np.linalg.norm(positions[0] - slot) < 0.05
+    assert 0.4 < metrics["max_speed"] <= 0.5
+
+
+def test_robots_converge_onto_the_ring_and_keep_apart():
+    starts = "[" + ", ".join(f"[{-7 + 0.6 * i}, -6.0, 1.57]" for i in range(8)) + "]"
+    simulation, metrics = _run(_scene(starts, duration=25.0))
+    positions, _ = simulation.poses()
+    errors = np.linalg.norm(positions - simulation.controller.steering_to, axis=1)
+    assert errors.max() < 0.1
+    gaps = np.linalg.norm(positions[:, None] - positions[None], axis=2)
+    np.fill_diagonal(gaps, np.inf)
+    assert gaps.min() > 1.0
+    assert metrics["robot_collisions"] == 0 and metrics["entrapment_ratio"] == 1.0
+    assert len(set(simulation.controller.claims.tolist())) == 8
+
+
+def test_diffusion_points_away_from_neighbours_within_reach():
+    positions = np.array([[0.0, 0.0]])
+    sources = np.array([[0.3, 0.0], [0.0, -0.2], [5.0, 5.0]])
+    mask = np.array([[True, True, False]])
+    pushed = diffusion(positions, sources, mask)
+    assert np.allclose(pushed, [[-1.0, 1.0]])
+
+
+def test_an_obstacle_inside_r_n_pushes_a_robot_off_its_slot():
+    options = LowerLayerOptions()
+    at_slot = np.zeros((1, 2))
+    state = np.zeros((1, 2))
+    quiet, _ = grn_step(at_slot, state, at_slot, np.zeros((1, 2)), options, 0.05)
+    for _ in range(10):
+        velocity, state = grn_step(at_slot, state, at_slot, np.array([[-1.0, 0.0]]), options, 0.05)
+    assert np.allclose(quiet, 0.0)
+    assert velocity[0, 0] < -0.5 and abs(velocity[0, 1]) < 1e-9
+
+
+def test_obstacle_near_a_robot_moves_it_in_the_simulation():
+    obstacle = "[[obstacles]]\nradius = 0.3\npath = [[0.0, 0.0, 3.9], [1.0, 0.0, 3.9]]\n"
+    far = _scene("[[0.0, 3.0, 1.57]]", duration=10.0)
+    near = _scene("[[0.0, 3.0, 1.57]]", obstacle, duration=10.0)
+    at_rest, _ = _run(far)
+    pushed, metrics = _run(near)
+    moved = np.linalg.norm(pushed.poses()[0][0] - at_rest.poses()[0][0])
+    assert moved > 0.05
+    assert metrics["min_obstacle_clearance"] > 0
+
+
+def _chain_sensing(count: int, spacing: float) -> Sensing:
+    positions = np.column_stack([spacing * np.arange(count), np.zeros(count)])
+    gaps = np.abs(positions[:, None, 0] - positions[None, :, 0])
+    links = gaps <= 5.0
+    np.fill_diagonal(links, False)
+    target = np.array([[-3.0, 0.0]])
+    return Sensing(
+        time=0.0, positions=positions, headings=np.zeros(count), active=np.ones(count, bool),
+        target_positions=target,
+        target_visible=np.linalg.norm(positions - target, axis=1)[:, None] <= 4.0,
+        obstacle_positions=np.zeros((0, 2)), obstacle_radii=np.zeros(0),
+        obstacle_visible=np.zeros((count, 0), bool), radio_links=links,
+    )
+
+
+def test_the_pattern_travels_one_hop_per_control_step():
+    sensing = _chain_sensing(6, 4.5)
+    controller = SwarmController(6, preset("paper"), SETTINGS)
+    controller.update_patterns(sensing)
+    assert controller.organising.tolist() == [True] + [False] * 5
+    for step in range(1, 6):
+        controller.control_step(sensing)
+        assert (controller.pattern_of >= 0).tolist() == [i <= step for i in range(6)]
+    assert np.all(np.isfinite(controller.steering_to))
+
+
+def test_wheel_speeds_respect_the_cap_and_turn_toward_the_command():
+    velocity = np.array([[10.0, 0.0], [0.0, 10.0], [0.0, 0.001]])
+    left, right = wheel_speeds(velocity, np.zeros(3), 0.8, 0.053, 0.0205, arrival_speed=0.02)
+    rims = np.abs(np.column_stack([left, right])) * 0.0205
+    assert np.all(rims <= 0.8 + 1e-12)
+    assert left[0] == right[0] == pytest.approx(0.8 / 0.0205)
+    assert right[1] > left[1]
+    assert left[2] == right[2] == 0.0
+
+
+def test_a_physics_blow_up_stops_the_run_with_a_clear_error(monkeypatch):
+    scene = _scene("[[-6.0, -3.0, 0.0]]", duration=1.0)
+    simulation = Simulation(scene, preset("paper"))
+
+    def explode(*_):
+        simulation.data.qpos[0] = np.nan
+
+    monkeypatch.setattr(simulation, "_move_mocap", explode)
+    with pytest.raises(SimulationError, match="diverged"):
+        simulation.run()
