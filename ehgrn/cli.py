@@ -41,7 +41,14 @@ def _pattern(arguments: argparse.Namespace) -> int:
 def _run(arguments: argparse.Namespace) -> int:
     from ehgrn.jobs import run_job
 
-    metrics = run_job(arguments.scene, arguments.metrics, progress=sys.stderr.isatty())
+    metrics = run_job(
+        arguments.scene,
+        arguments.metrics,
+        arguments.log,
+        arguments.snapshots,
+        arguments.snapshot_dir,
+        progress=sys.stderr.isatty(),
+    )
     keys = (
         "entrapment_ratio",
         "max_gap_deg",
@@ -51,6 +58,28 @@ def _run(arguments: argparse.Namespace) -> int:
         "real_time_factor",
     )
     print(json.dumps({key: metrics.get(key) for key in keys}))
+    return 0
+
+
+def _replay(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import replay_job
+
+    for path in replay_job(arguments.log, arguments.snapshots, arguments.snapshot_dir):
+        print(path)
+    return 0
+
+
+def _metrics(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import metrics_job
+
+    print(json.dumps(metrics_job(arguments.log, arguments.json), indent=2))
+    return 0
+
+
+def _export(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import export_job
+
+    export_job(arguments.scene, arguments.output)
     return 0
 
 
@@ -76,7 +105,26 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="simulate a scene headless")
     run.add_argument("scene", help="scene file (TOML)")
     run.add_argument("--metrics", help="write the metrics JSON here")
+    run.add_argument("--log", help="write the MCAP log here (opens in Foxglove)")
+    run.add_argument("--snapshots", type=_times, help="sim times (s) of PNG snapshots, e.g. 0,6,12")
+    run.add_argument("--snapshot-dir", default=".", help="folder of the snapshots (default .)")
     run.set_defaults(handler=_run)
+
+    replay = commands.add_parser("replay", help="render snapshots from a log without simulating")
+    replay.add_argument("log", help="MCAP log of a run")
+    replay.add_argument("--snapshots", type=_times, required=True, help="sim times (s)")
+    replay.add_argument("--snapshot-dir", required=True, help="folder of the snapshots")
+    replay.set_defaults(handler=_replay)
+
+    metrics = commands.add_parser("metrics", help="recompute a run's metrics from its log")
+    metrics.add_argument("log", help="MCAP log of a run")
+    metrics.add_argument("--json", help="write the metrics JSON here")
+    metrics.set_defaults(handler=_metrics)
+
+    export = commands.add_parser("export", help="write a scene's assembled MuJoCo model as MJCF")
+    export.add_argument("scene", help="scene file (TOML)")
+    export.add_argument("-o", "--output", required=True, help="MJCF file to write")
+    export.set_defaults(handler=_export)
     return parser
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ehgrn.errors import InputError
 from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.outputs import write_json
 from ehgrn.scene import Scene, load_scene
@@ -49,19 +50,120 @@ def pattern_job(
     return result
 
 
+def _terminate_as_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def run_job(
     scene_path: str | Path,
     metrics_path: str | Path | None = None,
+    log_path: str | Path | None = None,
+    snapshot_times: list[float] | None = None,
+    snapshot_dir: str | Path | None = None,
     progress: bool = False,
 ) -> dict:
-    """Simulate a scene headless; returns its metrics and writes them if asked."""
+    """Simulate a scene headless; write its log, snapshots and metrics where asked.
+
+    SIGTERM is handled like Ctrl-C: the log is finished and the interruption re-raised. A
+    physics blow-up removes the log and writes no metrics.
+    """
+    import signal
+
+    from ehgrn.errors import SimulationError
+    from ehgrn.observers.mcap_log import McapLogger
+    from ehgrn.observers.snapshots import SnapshotObserver
     from ehgrn.sim.simulation import Simulation
 
     scene = load_scene(scene_path)
     genome = resolve_genome(scene.params, scene.source)
+    if snapshot_times and any(t > scene.duration for t in snapshot_times):
+        raise InputError(
+            scene.source, "--snapshots", f"times must lie within [0, {scene.duration:g}] s"
+        )
     metrics = MetricsObserver()
     simulation = Simulation(scene, genome, observers=[metrics])
-    simulation.run(progress=progress)
+    if log_path:
+        simulation.observers.append(
+            McapLogger(
+                log_path,
+                scene.text,
+                scene.source,
+                genome.to_dict(),
+                simulation.start_poses,
+                scene.seed,
+            )
+        )
+    if snapshot_times:
+        simulation.observers.append(SnapshotObserver(snapshot_times, snapshot_dir or "."))
+    previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    try:
+        simulation.run(progress=progress)
+    except SimulationError:
+        if log_path:
+            Path(log_path).unlink(missing_ok=True)
+        raise
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     if metrics_path:
         write_json(metrics_path, metrics.metrics)
     return metrics.metrics
+
+
+def replay_job(
+    log_path: str | Path, snapshot_times: list[float], snapshot_dir: str | Path
+) -> list[Path]:
+    """Render snapshots from a log without simulating: logged poses are played into the model."""
+    import mujoco
+    import numpy as np
+
+    from ehgrn.observers.log_reader import read_log
+    from ehgrn.observers.render import SnapshotRenderer, snapshot_name
+    from ehgrn.observers.snapshots import framing_points
+    from ehgrn.sim.arena import build_arena
+
+    log = read_log(log_path)
+    arena = build_arena(log.scene, log.start_poses)
+    data = mujoco.MjData(arena.model)
+    renderer = SnapshotRenderer(arena.model, framing_points(log.scene, log.start_poses))
+    written = []
+    try:
+        for requested in snapshot_times:
+            overlay, _ = log.overlay_at(requested)
+            adr = arena.robot_qpos
+            data.qpos[adr] = overlay.positions[:, 0]
+            data.qpos[adr + 1] = overlay.positions[:, 1]
+            data.qpos[adr + 3] = np.cos(overlay.headings / 2)
+            data.qpos[adr + 6] = np.sin(overlay.headings / 2)
+            if len(arena.target_mocap):
+                data.mocap_pos[arena.target_mocap, :2] = overlay.target_positions
+            if len(arena.obstacle_mocap):
+                data.mocap_pos[arena.obstacle_mocap, :2] = overlay.obstacle_positions
+            mujoco.mj_forward(arena.model, data)
+            path = Path(snapshot_dir) / snapshot_name(requested)
+            renderer.save(data, overlay, path)
+            written.append(path)
+    finally:
+        renderer.close()
+    return written
+
+
+def metrics_job(log_path: str | Path, json_path: str | Path | None = None) -> dict:
+    from ehgrn.observers.log_reader import read_log
+
+    metrics = read_log(log_path).metrics()
+    if json_path:
+        write_json(json_path, metrics)
+    return metrics
+
+
+def export_job(scene_path: str | Path, output: str | Path) -> None:
+    """Write the assembled MuJoCo model of a scene as MJCF."""
+    import numpy as np
+
+    from ehgrn.outputs import atomic_path
+    from ehgrn.sim.arena import build_arena, spawn_poses
+
+    scene = load_scene(scene_path)
+    arena = build_arena(scene, spawn_poses(scene, np.random.default_rng(scene.seed)))
+    with atomic_path(output) as temporary:
+        temporary.write_text(arena.spec.to_xml())

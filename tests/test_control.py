@@ -10,8 +10,13 @@ from ehgrn.scene import parse_scene
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import preset
 
-SETTINGS = ControllerSettings(max_speed=0.8, neighbourhood_radius=0.4, control_period=0.05,
-                              axle_length=0.053, wheel_radius=0.0205)
+SETTINGS = ControllerSettings(
+    max_speed=0.8,
+    neighbourhood_radius=0.4,
+    control_period=0.05,
+    axle_length=0.053,
+    wheel_radius=0.0205,
+)
 
 
 def _scene(robots: str, extra: str = "", duration: float = 20.0, speed: float = 0.8):
@@ -93,11 +98,16 @@ def _chain_sensing(count: int, spacing: float) -> Sensing:
     np.fill_diagonal(links, False)
     target = np.array([[-3.0, 0.0]])
     return Sensing(
-        time=0.0, positions=positions, headings=np.zeros(count), active=np.ones(count, bool),
+        time=0.0,
+        positions=positions,
+        headings=np.zeros(count),
+        active=np.ones(count, bool),
         target_positions=target,
         target_visible=np.linalg.norm(positions - target, axis=1)[:, None] <= 4.0,
-        obstacle_positions=np.zeros((0, 2)), obstacle_radii=np.zeros(0),
-        obstacle_visible=np.zeros((count, 0), bool), radio_links=links,
+        obstacle_positions=np.zeros((0, 2)),
+        obstacle_radii=np.zeros(0),
+        obstacle_visible=np.zeros((count, 0), bool),
+        radio_links=links,
     )
 
 

@@ -26,7 +26,6 @@ from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build
 from ehgrn.upper.genome import Genome, resolve_genome
 from ehgrn.upper.options import UpperLayerOptions
 
-
 #: MuJoCo's warnings that mean the state was garbage (it resets the state and goes on).
 _INSTABILITY_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,

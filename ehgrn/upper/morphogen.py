@@ -29,15 +29,20 @@ def _combine_three(inputs: list[FloatArray], theta: NDArray, logic: NDArray, slo
     first, second, third = inputs
     result = np.zeros(np.broadcast_shapes(np.shape(first), np.shape(logic)))
     if np.any(logic == Logic.AND):
-        result = np.where(logic == Logic.AND, motifs.sigmoid(first * second * third, theta, slope),
-                          result)
+        result = np.where(
+            logic == Logic.AND, motifs.sigmoid(first * second * third, theta, slope), result
+        )
     if np.any(logic == Logic.OR):
-        result = np.where(logic == Logic.OR, motifs.sigmoid(first + second + third, theta, slope),
-                          result)
+        result = np.where(
+            logic == Logic.OR, motifs.sigmoid(first + second + third, theta, slope), result
+        )
     if np.any(logic == Logic.XOR):
         exclusive = sum(
-            motifs.sigmoid(inputs[j] * np.prod([1.0 - inputs[k] for k in range(3) if k != j],
-                                               axis=0), theta, slope)
+            motifs.sigmoid(
+                inputs[j] * np.prod([1.0 - inputs[k] for k in range(3) if k != j], axis=0),
+                theta,
+                slope,
+            )
             for j in range(3)
         )
         result = np.where(logic == Logic.XOR, exclusive, result)
