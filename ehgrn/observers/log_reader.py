@@ -96,7 +96,7 @@ def read_log(path: str | Path) -> RunLog:
             for record in reader.iter_metadata():
                 if record.name == "ehgrn.run":
                     metadata = dict(record.metadata)
-            for _, channel, message in reader.iter_messages(topics=["/swarm/state"]):
+            for _schema, _channel, message in reader.iter_messages(topics=["/swarm/state"]):
                 states.append(json.loads(message.data))
     except FileNotFoundError:
         raise InputError(source, "log", "does not exist") from None

@@ -30,7 +30,18 @@ from ehgrn.samples import Sample
 CHUNK_SIZE = 256 * 1024  # bytes: a chunk closes every second or so of wall time
 FLUSH_EVERY = 2.0  # s of wall time
 
-FOXGLOVE_SCHEMAS = ("foxglove.FrameTransforms", "foxglove.SceneUpdate", "foxglove.Grid")
+#: Schemas registered for the Foxglove channels. Foxglove knows these messages by name; the
+#: schema text only needs to say what JSON cannot: which strings are base64 bytes. The
+#: published schemas (npm @foxglove/schemas) validate every message in the tests.
+FOXGLOVE_SCHEMAS = {
+    "/tf": {"title": "foxglove.FrameTransforms", "type": "object"},
+    "/scene": {"title": "foxglove.SceneUpdate", "type": "object"},
+    "/morphogen": {
+        "title": "foxglove.Grid",
+        "type": "object",
+        "properties": {"data": {"type": "string", "contentEncoding": "base64"}},
+    },
+}
 STATE_SCHEMA = {
     "title": "ehgrn.SwarmState",
     "type": "object",
@@ -121,20 +132,8 @@ class McapLogger:
         self._writer = Writer(self._stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library=f"ehgrn {__version__}")
         self._channels = {}
-        for topic, schema in (
-            ("/tf", "foxglove.FrameTransforms"),
-            ("/scene", "foxglove.SceneUpdate"),
-            ("/morphogen", "foxglove.Grid"),
-        ):
-            self._channels[topic] = self._channel(
-                topic,
-                schema,
-                {
-                    "title": schema,
-                    "type": "object",
-                    "$comment": "Foxglove's published schema of this name (npm @foxglove/schemas)",
-                },
-            )
+        for topic, schema in FOXGLOVE_SCHEMAS.items():
+            self._channels[topic] = self._channel(topic, schema["title"], schema)
         self._channels["/swarm/state"] = self._channel(
             "/swarm/state", "ehgrn.SwarmState", STATE_SCHEMA
         )

@@ -61,16 +61,16 @@ class SnapshotRenderer:
         self.camera.distance = distance
         self.camera.elevation = -90.0
         self.camera.azimuth = 90.0
-        self.marker_radius = max(0.12, distance * 0.006)
+        self.marker_radius = max(0.15, distance * 0.009)
 
     def render(self, data: mujoco.MjData, overlay: Overlay) -> NDArray:
         self.renderer.update_scene(data, camera=self.camera)
         scene = self.renderer.scene
         for curve in overlay.curves:
             for start, end in zip(curve[:-1], curve[1:], strict=True):
-                self._line(scene, start, end, CURVE, 0.5 * self.marker_radius)
+                self._line(scene, start, end, CURVE, 0.25 * self.marker_radius)
         for slot in overlay.slots:
-            self._disc(scene, slot, 0.6 * self.marker_radius, SLOT, 0.01)
+            self._disc(scene, slot, 0.45 * self.marker_radius, SLOT, 0.04)
         for index, position in enumerate(overlay.positions):
             colour = (
                 STOPPED
@@ -104,6 +104,7 @@ class SnapshotRenderer:
             np.eye(3).ravel(),
             rgba,
         )
+        _flat(scene.geoms[scene.ngeom])
         scene.ngeom += 1
 
     def _line(self, scene, start, end, rgba, width) -> None:
@@ -120,7 +121,15 @@ class SnapshotRenderer:
             np.array([start[0], start[1], 0.03]),
             np.array([end[0], end[1], 0.03]),
         )
+        _flat(geom)
         scene.ngeom += 1
+
+
+def _flat(geom: mujoco.MjvGeom) -> None:
+    """Markers show their own colour whatever the lighting."""
+    geom.emission = 0.6
+    geom.specular = 0.0
+    geom.shininess = 0.0
 
 
 def write_png(path: str | Path, pixels: NDArray) -> None:

@@ -67,8 +67,9 @@ def _world(scene: Scene, extent: float) -> mujoco.MjSpec:
     spec.compiler.autolimits = True
     spec.option.timestep = 1.0 / scene.rates.physics
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
-    spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
     spec.visual.map.zfar = 200.0
     spec.stat.extent = extent
     texture = spec.add_texture(
