@@ -179,12 +179,13 @@ def test_sigkill_leaves_a_file_readable_up_to_the_kill(tmp_path):
     process.send_signal(signal.SIGKILL)
     process.wait()
     times = []
-    try:
-        for record in StreamReader(open(log, "rb"), skip_magic=False).records:
-            if type(record).__name__ == "Message":
-                times.append(record.log_time)
-    except Exception:  # noqa: BLE001 - the file ends mid-record after a kill, as expected
-        pass
+    with open(log, "rb") as stream:
+        try:
+            for record in StreamReader(stream, skip_magic=False).records:
+                if type(record).__name__ == "Message":
+                    times.append(record.log_time)
+        except Exception:  # noqa: BLE001 - the file ends mid-record after a kill, as expected
+            pass
     assert len(times) > 50
     assert times == sorted(times)
 

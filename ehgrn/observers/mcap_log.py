@@ -4,7 +4,8 @@ Channels (log time = sim time in integer nanoseconds):
 
 - ``/tf`` foxglove.FrameTransforms: every robot's pose in ``world``;
 - ``/scene`` foxglove.SceneUpdate: robots, targets, obstacles, pattern curves and slots;
-- ``/morphogen`` foxglove.Grid: the morphogen field M, when the upper layer regenerates;
+- ``/morphogen`` foxglove.Grid: the morphogen field M (cells of at most 0.2 m), when the
+  upper layer regenerates;
 - ``/swarm/state`` ehgrn.SwarmState: per-robot lower-layer state (G, P, role, slot) and the
   bookkeeping that metrics need, so that ``ehgrn metrics`` recomputes them from the log.
 
@@ -29,6 +30,7 @@ from ehgrn.samples import Sample
 
 CHUNK_SIZE = 256 * 1024  # bytes: a chunk closes every second or so of wall time
 FLUSH_EVERY = 2.0  # s of wall time
+GRID_CELL = 0.2  # m, the coarsest cell of the logged morphogen field
 
 #: Schemas registered for the Foxglove channels. Foxglove knows these messages by name; the
 #: schema text only needs to say what JSON cannot: which strings are base64 bytes. The
@@ -111,7 +113,11 @@ def _entity(stamp: dict, entity_id: str, **shapes: list) -> dict:
 
 
 def _nullable(rows: np.ndarray) -> list:
-    return [None if not np.all(np.isfinite(row)) else [float(v) for v in row] for row in rows]
+    """Rows as lists, with ``None`` for rows that hold NaN (JSON has no NaN)."""
+    missing = ~np.all(np.isfinite(rows), axis=1)
+    return [
+        None if gone else row for row, gone in zip(rows.tolist(), missing.tolist(), strict=True)
+    ]
 
 
 class McapLogger:
@@ -168,7 +174,9 @@ class McapLogger:
 
     def _write(self, topic: str, at: float, message: dict) -> None:
         stamp = nanoseconds(at)
-        self._writer.add_message(self._channels[topic], stamp, json.dumps(message).encode(), stamp)
+        self._writer.add_message(
+            self._channels[topic], stamp, json.dumps(message, separators=(",", ":")).encode(), stamp
+        )
         self.messages += 1
 
     # Observer ----------------------------------------------------------------------------
@@ -259,13 +267,14 @@ class McapLogger:
         if sample.pattern is not None:
             lines, slots = [], []
             for pattern in sample.pattern.patterns:
+                curve = np.round(pattern.curve.samples, 4)
                 lines.append(
                     {
                         "type": 0,
                         "pose": {"position": _point(0, 0), "orientation": _yaw(0)},
                         "thickness": 0.05,
                         "scale_invariant": False,
-                        "points": [_point(x, y, 0.02) for x, y in pattern.curve.samples],
+                        "points": [_point(x, y, 0.02) for x, y in curve],
                         "color": _colour(0.95, 0.55, 0.1),
                         "colors": [],
                         "indices": [],
@@ -283,9 +292,12 @@ class McapLogger:
         return entities
 
     def _grid(self, sample: Sample) -> dict:
+        """M on cells of at most ``GRID_CELL`` m: every k-th cell of the upper layer's grid."""
         field = sample.pattern
         grid = field.grid
-        values = np.ascontiguousarray(field.morphogen, dtype="<f4")
+        stride = max(1, int(GRID_CELL / grid.resolution + 1e-9))
+        values = np.ascontiguousarray(field.morphogen[::stride, ::stride], dtype="<f4")
+        cell = grid.resolution * stride
         return {
             "timestamp": _stamp(sample.time),
             "frame_id": "world",
@@ -295,9 +307,9 @@ class McapLogger:
                 ),
                 "orientation": _yaw(0),
             },
-            "column_count": grid.nx,
-            "cell_size": {"x": grid.resolution, "y": grid.resolution},
-            "row_stride": 4 * grid.nx,
+            "column_count": values.shape[1],
+            "cell_size": {"x": cell, "y": cell},
+            "row_stride": 4 * values.shape[1],
             "cell_stride": 4,
             "fields": [{"name": "morphogen", "offset": 0, "type": 7}],
             "data": base64.b64encode(values.tobytes()).decode(),
@@ -325,8 +337,8 @@ class McapLogger:
             "pattern": (
                 [
                     {
-                        "points": p.curve.samples.tolist(),
-                        "slots": p.slots.tolist(),
+                        "points": np.round(p.curve.samples, 4).tolist(),
+                        "slots": np.round(p.slots, 4).tolist(),
                         "closed": p.closed,
                     }
                     for p in sample.pattern.patterns

@@ -45,6 +45,14 @@ class Observer(Protocol):
     def finish(self, simulation: Simulation) -> None: ...
 
 
+#: Samples keep 10 micrometres (and 1e-5 rad, m/s): far below what the physics resolves.
+SAMPLE_DECIMALS = 5
+
+
+def _quantise(values: NDArray) -> NDArray:
+    return np.round(values, SAMPLE_DECIMALS)
+
+
 def whole_ratio(fast: float, slow: float, what: str) -> int:
     ratio = fast / slow
     if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
@@ -222,27 +230,30 @@ class Simulation:
             self._window_clearance = min(self._window_clearance, float(clearance.min()))
 
     def make_sample(self) -> Sample:
+        """The observed state, quantised to ``SAMPLE_DECIMALS`` so that a log holds exactly
+        what the run's own metrics saw."""
         positions, headings = self.poses()
         pattern = self.controller.leading_pattern
+        clearance = self._window_clearance
         sample = Sample(
-            time=self.time,
-            positions=positions,
-            headings=headings,
-            speeds=self.planar_speeds(),
-            steering_to=self.controller.steering_to.copy(),
-            internal_state=self.controller.internal_state.copy(),
+            time=round(self.time, 9),
+            positions=_quantise(positions),
+            headings=_quantise(headings),
+            speeds=_quantise(self.planar_speeds()),
+            steering_to=_quantise(self.controller.steering_to),
+            internal_state=_quantise(self.controller.internal_state),
             organising=self.controller.organising.copy(),
             has_pattern=self.controller.pattern_of >= 0,
             active=self.active.copy(),
-            target_positions=self.scene.target_positions(self.time),
-            obstacle_positions=self.scene.obstacle_positions(self.time),
+            target_positions=_quantise(self.scene.target_positions(self.time)),
+            obstacle_positions=_quantise(self.scene.obstacle_positions(self.time)),
             obstacle_radii=self.scene.obstacle_radii,
             pattern_count=len(pattern.patterns) if pattern else 0,
             pattern=pattern if self._fresh_pattern else None,
             new_robot_contacts=self._new_contacts,
-            max_speed_since_last=self._window_max_speed,
+            max_speed_since_last=round(self._window_max_speed, SAMPLE_DECIMALS),
             min_clearance_since_last=(
-                self._window_clearance if np.isfinite(self._window_clearance) else None
+                round(clearance, SAMPLE_DECIMALS) if np.isfinite(clearance) else None
             ),
         )
         self._reset_window()
