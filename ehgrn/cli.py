@@ -64,7 +64,10 @@ def _run(arguments: argparse.Namespace) -> int:
 def _replay(arguments: argparse.Namespace) -> int:
     from ehgrn.jobs import replay_job
 
-    for path in replay_job(arguments.log, arguments.snapshots, arguments.snapshot_dir):
+    written = replay_job(
+        arguments.log, arguments.snapshots or [], arguments.snapshot_dir, arguments.video
+    )
+    for path in written:
         print(path)
     return 0
 
@@ -112,8 +115,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     replay = commands.add_parser("replay", help="render snapshots from a log without simulating")
     replay.add_argument("log", help="MCAP log of a run")
-    replay.add_argument("--snapshots", type=_times, required=True, help="sim times (s)")
-    replay.add_argument("--snapshot-dir", required=True, help="folder of the snapshots")
+    replay.add_argument("--snapshots", type=_times, help="sim times (s) of PNG snapshots")
+    replay.add_argument("--snapshot-dir", default=".", help="folder of the snapshots (default .)")
+    replay.add_argument(
+        "--video", help="also write every logged state as an MP4 here (needs the 'video' extra)"
+    )
     replay.set_defaults(handler=_replay)
 
     metrics = commands.add_parser("metrics", help="recompute a run's metrics from its log")

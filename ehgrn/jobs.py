@@ -110,41 +110,15 @@ def run_job(
 
 
 def replay_job(
-    log_path: str | Path, snapshot_times: list[float], snapshot_dir: str | Path
+    log_path: str | Path,
+    snapshot_times: list[float],
+    snapshot_dir: str | Path,
+    video_path: str | Path | None = None,
 ) -> list[Path]:
-    """Render snapshots from a log without simulating: logged poses are played into the model."""
-    import mujoco
-    import numpy as np
+    """Render snapshots (and optionally a video) from a log without simulating."""
+    from ehgrn.observers.replay import replay
 
-    from ehgrn.observers.log_reader import read_log
-    from ehgrn.observers.render import SnapshotRenderer, snapshot_name
-    from ehgrn.observers.snapshots import framing_points
-    from ehgrn.sim.arena import build_arena
-
-    log = read_log(log_path)
-    arena = build_arena(log.scene, log.start_poses)
-    data = mujoco.MjData(arena.model)
-    renderer = SnapshotRenderer(arena.model, framing_points(log.scene, log.start_poses))
-    written = []
-    try:
-        for requested in snapshot_times:
-            overlay, _ = log.overlay_at(requested)
-            adr = arena.robot_qpos
-            data.qpos[adr] = overlay.positions[:, 0]
-            data.qpos[adr + 1] = overlay.positions[:, 1]
-            data.qpos[adr + 3] = np.cos(overlay.headings / 2)
-            data.qpos[adr + 6] = np.sin(overlay.headings / 2)
-            if len(arena.target_mocap):
-                data.mocap_pos[arena.target_mocap, :2] = overlay.target_positions
-            if len(arena.obstacle_mocap):
-                data.mocap_pos[arena.obstacle_mocap, :2] = overlay.obstacle_positions
-            mujoco.mj_forward(arena.model, data)
-            path = Path(snapshot_dir) / snapshot_name(requested)
-            renderer.save(data, overlay, path)
-            written.append(path)
-    finally:
-        renderer.close()
-    return written
+    return replay(log_path, snapshot_times, snapshot_dir, video_path)
 
 
 def metrics_job(log_path: str | Path, json_path: str | Path | None = None) -> dict:

@@ -223,3 +223,13 @@ def test_a_log_that_is_not_mcap_is_refused_with_exit_2(tmp_path):
 
 def test_node_is_available_for_the_independent_reader():
     assert shutil.which("node") and os.access(shutil.which("node"), os.X_OK)
+
+
+def test_replay_writes_a_video_of_every_logged_state(logged_run, tmp_path):
+    import imageio.v3 as iio
+
+    folder, _ = logged_run
+    video = tmp_path / "run.mp4"
+    replay_job(folder / "run.mcap", [], tmp_path, video)
+    frames = iio.imread(video)
+    assert len(frames) == 41 and frames.shape[1:] == (720, 960, 3)
