@@ -58,7 +58,9 @@ class Replayer:
         try:
             import imageio.v2 as imageio
         except ImportError:
-            raise InputError(str(path), "--video", "needs imageio: pip install 'ehgrn[video]'")
+            raise InputError(
+                str(path), "--video", "needs imageio: pip install 'ehgrn[video]'"
+            ) from None
         rate = fps or self.log.scene.rates.log
         frames = 0
         with atomic_path(path) as temporary:
