@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
@@ -48,6 +50,9 @@ class ControllerSettings:
     axle_length: float  # m
     wheel_radius: float  # m
     obstacles_in_upper_layer: bool = True
+    #: Wheel rims are commanded to at most (1 - margin) * max_speed: contact dynamics were
+    #: measured to carry the body up to 1 % past its rims (docs/model.md).
+    speed_margin: float = 0.02
 
 
 class SwarmController:
@@ -86,27 +91,35 @@ class SwarmController:
 
     # Upper layer -------------------------------------------------------------------------
     def update_patterns(self, sensing: Sensing) -> None:
-        """Each organising robot regenerates the pattern from what it senses; robots with the
-        same inputs share one computation (the result would be identical)."""
+        """Each organising robot regenerates the pattern from what its radio component knows.
+
+        Sightings of targets and obstacles and the number of working robots flood through
+        the radio graph, so every robot of a connected component ends with the same inputs
+        (their converged value is taken here); the organising robots of a component then
+        share one computation, whose result would be identical for each.
+        """
         self.regenerations += 1
         self.organising = sensing.active & sensing.target_visible.any(axis=1)
-        obstacle_seen = (
-            sensing.obstacle_visible
-            if self.settings.obstacles_in_upper_layer
-            else (np.zeros_like(sensing.obstacle_visible))
-        )
-        inputs = np.hstack([sensing.target_visible, obstacle_seen])
-        swarm_size = int(sensing.active.sum())
-        groups: dict[bytes, list[int]] = {}
-        for robot in np.flatnonzero(self.organising):
-            groups.setdefault(inputs[robot].tobytes(), []).append(robot)
-        for members in groups.values():
-            seen = inputs[members[0]]
-            targets = sensing.target_positions[seen[: len(sensing.target_positions)]]
-            obstacles = sensing.obstacle_positions[seen[len(sensing.target_positions) :]]
-            index = self._pattern_index(targets, obstacles, swarm_size)
-            self.pattern_of[members] = index
-            self.rank[members] = self.regenerations * 1000.0 + seen.sum()
+        obstacle_seen = sensing.obstacle_visible
+        if not self.settings.obstacles_in_upper_layer:
+            obstacle_seen = np.zeros_like(obstacle_seen)
+        links = sensing.radio_links & sensing.active[:, None] & sensing.active[None, :]
+        _, component = connected_components(csr_matrix(links), directed=False)
+        component = np.where(sensing.active, component, -1)
+        for label in np.unique(component[self.organising]):
+            members = component == label
+            targets_known = sensing.target_visible[members].any(axis=0)
+            obstacles_known = obstacle_seen[members].any(axis=0)
+            index = self._pattern_index(
+                sensing.target_positions[targets_known],
+                sensing.obstacle_positions[obstacles_known],
+                int(members.sum()),
+            )
+            organisers = np.flatnonzero(members & self.organising)
+            self._adopt(organisers, np.full(len(organisers), index))
+            self.rank[organisers] = (
+                self.regenerations * 1000.0 + targets_known.sum() + obstacles_known.sum()
+            )
 
     def _pattern_index(self, targets: NDArray, obstacles: NDArray, swarm_size: int) -> int:
         key = np.concatenate([targets.ravel(), [np.nan], obstacles.ravel(), [swarm_size]]).tobytes()
@@ -150,7 +163,7 @@ class SwarmController:
         left, right = wheel_speeds(
             velocity,
             sensing.headings,
-            self.settings.max_speed,
+            self.settings.max_speed * (1.0 - self.settings.speed_margin),
             self.settings.axle_length,
             self.settings.wheel_radius,
             arrival_speed=self.lower_options.arrival_speed,
@@ -164,15 +177,35 @@ class SwarmController:
         heard = sensing.radio_links | np.eye(self.robot_count, dtype=bool)
         offered = np.where(heard, self.rank[None, :], -np.inf)
         best = np.argmax(offered, axis=1)
-        better = (offered[np.arange(self.robot_count), best] > self.rank) & sensing.active
-        previous = self.pattern_of.copy()
-        self.pattern_of[better] = self.pattern_of[best[better]]
+        better = np.flatnonzero(
+            (offered[np.arange(self.robot_count), best] > self.rank) & sensing.active
+        )
+        self._adopt(better, self.pattern_of[best[better]])
         self.rank[better] = self.rank[best[better]]
-        changed = self.pattern_of != previous
-        for robot in np.flatnonzero(changed):
-            old, new = previous[robot], self.pattern_of[robot]
-            if old < 0 or len(self.patterns[old].slots) != len(self.patterns[new].slots):
-                self.claims[robot] = -1
+
+    def _adopt(self, robots: NDArray[np.int64], patterns: NDArray[np.int64]) -> None:
+        """Robots switch to new patterns; each claim moves to the new slot nearest the slot it
+        held, so claims follow a pattern that morphs, splits or merges."""
+        previous = self.pattern_of[robots]
+        self.pattern_of[robots] = patterns
+        for old, new in {(int(a), int(b)) for a, b in zip(previous, patterns, strict=True)}:
+            movers = robots[(previous == old) & (patterns == new)]
+            if old == new:
+                continue
+            new_slots = self.patterns[new].slots
+            held = self.claims[movers]
+            if old < 0 or len(new_slots) == 0:
+                self.claims[movers] = -1
+                continue
+            old_slots = self.patterns[old].slots
+            valid = (held >= 0) & (held < len(old_slots))
+            carried = np.full(len(movers), -1, dtype=np.int64)
+            if valid.any():
+                where = old_slots[held[valid]]
+                carried[valid] = np.argmin(
+                    np.linalg.norm(where[:, None] - new_slots[None], axis=2), axis=1
+                )
+            self.claims[movers] = carried
 
     def _assign_slots(self, sensing: Sensing) -> None:
         self.steering_to[:] = np.nan
