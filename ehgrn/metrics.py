@@ -24,6 +24,7 @@ class MetricSample:
     steering_to: NDArray  # (N, 2), NaN where none
     active: NDArray[np.bool_]
     target_positions: NDArray  # (T, 2)
+    obstacle_positions: NDArray  # (O, 2)
     pattern_count: int
     new_robot_contacts: int
     max_speed_since_last: float
@@ -117,3 +118,54 @@ def compute_metrics(
         metrics["wall_time"] = float(wall_time)
         metrics["real_time_factor"] = float(last.time / wall_time) if wall_time > 0 else None
     return metrics
+
+
+def intrusion(sample: MetricSample, d_obs_min: float) -> float:
+    """Fraction of robots whose centre is nearer than ``d_obs_min`` (m) to an obstacle's."""
+    if len(sample.obstacle_positions) == 0:
+        return 0.0
+    gaps = np.linalg.norm(sample.positions[:, None] - sample.obstacle_positions[None], axis=2)
+    return float(np.mean(gaps.min(axis=1) < d_obs_min))
+
+
+def window_metrics(
+    samples: Sequence[MetricSample],
+    start: float,
+    end: float,
+    d_min: float,
+    d_max: float,
+    d_obs_min: float,
+) -> dict:
+    """Metrics over the samples with ``start <= time <= end`` (s), for comparing behaviours
+    during an event such as an obstacle's passage: smallest obstacle clearance, mean and
+    largest tracking error, largest gap seen at any instant, mean entrapment ratio, and how
+    many robots strayed more than ``CONVERGENCE_ERROR`` from their slots at some instant,
+    and the mean fraction of robots inside ``d_obs_min`` of an obstacle."""
+    chosen = [s for s in samples if start - 1e-9 <= s.time <= end + 1e-9]
+    if not chosen:
+        raise ValueError(f"no samples between {start} and {end} s")
+    errors = np.array([tracking_error(s) for s in chosen])
+    clearances = [
+        s.min_clearance_since_last for s in chosen if s.min_clearance_since_last is not None
+    ]
+    strayed = np.zeros(len(chosen[0].positions), dtype=bool)
+    for s in chosen:
+        distance = np.linalg.norm(s.positions - s.steering_to, axis=1)
+        strayed |= np.nan_to_num(distance, nan=0.0) > CONVERGENCE_ERROR
+    return {
+        "start": start,
+        "end": end,
+        "min_obstacle_clearance": float(min(clearances)) if clearances else None,
+        "tracking_error_mean": float(np.nanmean(errors)),
+        "tracking_error_max": float(np.nanmax(errors)),
+        "max_gap_deg": float(
+            max(largest_gaps(s.positions, s.target_positions, 2 * d_max).max() for s in chosen)
+        ),
+        "entrapment_ratio": float(
+            np.mean(
+                [entrapped_fraction(s.positions, s.target_positions, d_min, d_max) for s in chosen]
+            )
+        ),
+        "robots_strayed": int(strayed.sum()),
+        "obstacle_intrusion": float(np.mean([intrusion(s, d_obs_min) for s in chosen])),
+    }

@@ -37,6 +37,9 @@ class RunLog:
                 ).reshape(-1, 2),
                 active=np.array(state["active"], dtype=bool),
                 target_positions=np.array(state["target_positions"], dtype=float).reshape(-1, 2),
+                obstacle_positions=np.array(state["obstacle_positions"], dtype=float).reshape(
+                    -1, 2
+                ),
                 pattern_count=state["pattern_count"],
                 new_robot_contacts=state["new_robot_contacts"],
                 max_speed_since_last=state["max_speed_since_last"],

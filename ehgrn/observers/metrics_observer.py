@@ -13,6 +13,7 @@ def metric_row(sample: Sample) -> MetricSample:
         steering_to=sample.steering_to,
         active=sample.active,
         target_positions=sample.target_positions,
+        obstacle_positions=sample.obstacle_positions,
         pattern_count=sample.pattern_count,
         new_robot_contacts=sample.new_robot_contacts,
         max_speed_since_last=sample.max_speed_since_last,

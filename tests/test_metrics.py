@@ -1,0 +1,82 @@
+import numpy as np
+import pytest
+
+from ehgrn.metrics import MetricSample, compute_metrics, entrapped_fraction, largest_gaps
+
+
+def _ring(count, radius, centre=(0.0, 0.0), skip=()):
+    angles = [2 * np.pi * i / count for i in range(count) if i not in skip]
+    return np.array(
+        [[centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a)] for a in angles]
+    )
+
+
+def _sample(time, positions, slots=None, contacts=0, speed=0.5, clearance=None, patterns=1):
+    return MetricSample(
+        time=time,
+        positions=positions,
+        steering_to=positions if slots is None else slots,
+        active=np.ones(len(positions), bool),
+        target_positions=np.zeros((1, 2)),
+        obstacle_positions=np.zeros((0, 2)),
+        pattern_count=patterns,
+        new_robot_contacts=contacts,
+        max_speed_since_last=speed,
+        min_clearance_since_last=clearance,
+    )
+
+
+def test_entrapped_fraction_counts_the_band_inclusively():
+    positions = np.array([[2.0, 0.0], [4.0, 0.0], [1.9, 0.0], [4.1, 0.0]])
+    assert entrapped_fraction(positions, np.zeros((1, 2)), 2.0, 4.0) == 0.5
+
+
+def test_largest_gap_of_an_even_ring_and_of_a_ring_with_a_hole():
+    assert largest_gaps(_ring(12, 3.0), np.zeros((1, 2)), 8.0)[0] == pytest.approx(30.0)
+    assert largest_gaps(_ring(12, 3.0, skip=(3, 4)), np.zeros((1, 2)), 8.0)[0] == pytest.approx(
+        90.0
+    )
+
+
+def test_largest_gap_is_360_with_fewer_than_two_robots_near():
+    positions = np.array([[3.0, 0.0], [20.0, 0.0]])
+    assert largest_gaps(positions, np.zeros((1, 2)), 8.0)[0] == 360.0
+
+
+def test_compute_metrics_windows_contacts_speeds_and_convergence():
+    ring = _ring(8, 3.0)
+    off = ring + 1.0
+    samples = [
+        _sample(0.0, off * 3, slots=ring, contacts=1, speed=0.2),
+        _sample(4.0, off, slots=ring, speed=0.7, clearance=1.5),
+        _sample(6.0, ring, contacts=2, speed=0.3, clearance=0.8),
+        _sample(8.0, off, slots=ring),
+        _sample(10.0, ring),
+    ]
+    metrics = compute_metrics(
+        samples, "synthetic", 10.0, 2.0, 4.0, has_obstacles=True, wall_time=2.0
+    )
+    # final window: t >= 7.5: samples at 8 and 10
+    expected_entrapment = np.mean([entrapped_fraction(off, np.zeros((1, 2)), 2, 4), 1.0])
+    assert metrics["entrapment_ratio"] == pytest.approx(expected_entrapment)
+    assert metrics["robot_collisions"] == 3
+    assert metrics["max_speed"] == 0.7
+    assert metrics["min_obstacle_clearance"] == 0.8
+    assert metrics["max_gap_deg"] == pytest.approx(45.0)
+    assert metrics["convergence_time"] == 10.0
+    assert metrics["tracking_error"] == pytest.approx(np.mean([np.sqrt(2), 0.0]))
+    assert metrics["real_time_factor"] == 5.0 and metrics["robots"] == 8
+
+
+def test_never_converging_gives_null_and_no_obstacles_gives_null_clearance():
+    ring = _ring(6, 3.0)
+    samples = [_sample(t, ring + 2.0, slots=ring) for t in (0.0, 1.0, 2.0)]
+    metrics = compute_metrics(samples, "s", 2.0, 2.0, 4.0, has_obstacles=False)
+    assert metrics["convergence_time"] is None
+    assert metrics["min_obstacle_clearance"] is None
+    assert "wall_time" not in metrics
+
+
+def test_no_samples_is_an_error():
+    with pytest.raises(ValueError):
+        compute_metrics([], "s", 1.0, 2.0, 4.0, has_obstacles=False)

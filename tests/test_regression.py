@@ -1,0 +1,102 @@
+"""Regression suite: every shipped scene runs headless and must meet its thresholds and stay
+within tolerance of its golden metrics (tests/golden/metrics.json, rewritten only by
+tools/update_goldens.py in a commit that says why)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ehgrn.contrast import fig5_contrast
+from ehgrn.jobs import run_job
+from ehgrn.metrics import largest_gaps
+from ehgrn.observers.metrics_observer import MetricsObserver
+from ehgrn.regression import GOLDEN_TOLERANCES, golden_view, within_tolerance
+from ehgrn.scene import load_scene
+from ehgrn.sim.simulation import Simulation
+
+from .conftest import ROOT, SCENES
+
+GOLDEN = json.loads((ROOT / "tests" / "golden" / "metrics.json").read_text())
+SCENE_NAMES = sorted(path.stem for path in SCENES.glob("*.toml"))
+EXPECTED_PATTERNS = {"fig6_pattern_split": 2}
+
+
+@pytest.fixture(scope="module")
+def scene_metrics():
+    cache = {}
+
+    def metrics(name: str) -> dict:
+        if name not in cache:
+            cache[name] = run_job(SCENES / f"{name}.toml")
+        return cache[name]
+
+    return metrics
+
+
+def test_every_scene_has_a_golden_record():
+    assert sorted(GOLDEN) == SCENE_NAMES
+
+
+@pytest.mark.parametrize("name", SCENE_NAMES)
+def test_scene_meets_its_thresholds(name, scene_metrics):
+    metrics = scene_metrics(name)
+    scene = load_scene(SCENES / f"{name}.toml")
+    assert metrics["entrapment_ratio"] >= 0.9
+    assert metrics["max_gap_deg"] <= 60.0
+    assert metrics["robot_collisions"] == 0
+    assert metrics["max_speed"] <= scene.max_speed
+    assert metrics["pattern_count"] == EXPECTED_PATTERNS.get(name, 1)
+    if scene.obstacles:
+        assert metrics["min_obstacle_clearance"] > 0, "no robot touches an obstacle"
+    else:
+        assert metrics["min_obstacle_clearance"] is None
+
+
+@pytest.mark.parametrize("name", SCENE_NAMES)
+def test_scene_stays_near_its_golden_metrics(name, scene_metrics):
+    metrics = golden_view(scene_metrics(name))
+    drifted = {
+        key: (metrics[key], GOLDEN[name][key])
+        for key in GOLDEN_TOLERANCES
+        if not within_tolerance(key, metrics[key], GOLDEN[name][key])
+    }
+    assert not drifted, f"{name}: (now, golden) outside tolerance: {drifted}"
+
+
+def test_same_scene_and_seed_give_identical_metrics(scene_metrics):
+    first = dict(scene_metrics("single_target"))
+    second = run_job(SCENES / "single_target.toml")
+    for key in ("wall_time", "real_time_factor"):
+        first.pop(key)
+        second.pop(key)
+    assert first == second
+
+
+def test_another_seed_gives_another_run():
+    scene = load_scene(SCENES / "single_target.toml")
+    import dataclasses
+
+    starts = [Simulation(dataclasses.replace(scene, seed=seed)).start_poses for seed in (1, 2)]
+    assert not np.allclose(starts[0], starts[1])
+
+
+def test_survivors_close_the_ring_after_failures():
+    scene = load_scene(SCENES / "robot_failures.toml")
+    metrics = MetricsObserver()
+    simulation = Simulation(scene, observers=[metrics])
+    simulation.run()
+    last = metrics.rows[-1]
+    survivors = last.positions[last.active]
+    assert len(survivors) == 15
+    assert largest_gaps(survivors, last.target_positions, 8.0).max() <= 60.0
+    assert len(simulation.controller.leading_pattern.slots) == 15
+
+
+def test_fig5_adaptive_pattern_keeps_clear_of_the_obstacle_and_entraps():
+    scene = load_scene(SCENES / "fig4_two_targets_moving_obstacle.toml")
+    adaptive, lower_only = fig5_contrast(scene).values()
+    assert adaptive["min_obstacle_clearance"] > lower_only["min_obstacle_clearance"] + 1.0
+    assert adaptive["obstacle_intrusion"] < lower_only["obstacle_intrusion"]
+    assert adaptive["entrapment_ratio"] >= 0.9
+    assert 1 <= lower_only["robots_strayed"] < scene.robot_count, "a few robots pushed off"
