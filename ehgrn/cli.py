@@ -86,6 +86,34 @@ def _export(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _evolve(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import evolve_job
+
+    record = evolve_job(
+        arguments.generations,
+        arguments.popsize,
+        arguments.parents,
+        arguments.seed,
+        arguments.out,
+        arguments.checkpoint,
+        arguments.resume,
+        arguments.workers,
+        progress=sys.stderr.isatty(),
+        command="ehgrn " + " ".join(sys.argv[1:]),
+    )
+    print(
+        json.dumps(
+            {
+                "fitness": record["fitness"],
+                "generations": record["generations_run"],
+                "elapsed_s": round(record["elapsed_s"], 2),
+                "out": arguments.out,
+            }
+        )
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ehgrn", description="EH-GRN swarm entrapment on MuJoCo physics."
@@ -126,6 +154,17 @@ def build_parser() -> argparse.ArgumentParser:
     metrics.add_argument("log", help="MCAP log of a run")
     metrics.add_argument("--json", help="write the metrics JSON here")
     metrics.set_defaults(handler=_metrics)
+
+    evolve = commands.add_parser("evolve", help="evolve the upper-layer parameters with CMA-ES")
+    evolve.add_argument("--generations", type=int, default=50, help="default 50 (the paper's)")
+    evolve.add_argument("--popsize", type=int, default=200, help="offspring, default 200")
+    evolve.add_argument("--parents", type=int, default=100, help="parents, default 100")
+    evolve.add_argument("--seed", type=int, default=0, help="default 0")
+    evolve.add_argument("--out", default="evolved.json", help="result file (default evolved.json)")
+    evolve.add_argument("--checkpoint", help="checkpoint file (default OUT.checkpoint)")
+    evolve.add_argument("--resume", action="store_true", help="continue from the checkpoint")
+    evolve.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    evolve.set_defaults(handler=_evolve)
 
     export = commands.add_parser("export", help="write a scene's assembled MuJoCo model as MJCF")
     export.add_argument("scene", help="scene file (TOML)")

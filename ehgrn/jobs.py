@@ -141,3 +141,60 @@ def export_job(scene_path: str | Path, output: str | Path) -> None:
     arena = build_arena(scene, spawn_poses(scene, np.random.default_rng(scene.seed)))
     with atomic_path(output) as temporary:
         temporary.write_text(arena.spec.to_xml())
+
+
+def evolve_job(
+    generations: int = 50,
+    popsize: int = 200,
+    parents: int = 100,
+    seed: int = 0,
+    out: str | Path = "evolved.json",
+    checkpoint: str | Path | None = None,
+    resume: bool = False,
+    workers: int = 2,
+    progress: bool = False,
+    command: str = "",
+) -> dict:
+    """Evolve the upper layer; Ctrl-C or SIGTERM writes the best so far and re-raises."""
+    import signal
+
+    from ehgrn.evolution.cmaes import EvolutionOptions, evolve, load_checkpoint, result_record
+
+    for name, value, minimum in (
+        ("--generations", generations, 1),
+        ("--popsize", popsize, 2),
+        ("--parents", parents, 1),
+        ("--workers", workers, 1),
+    ):
+        if value < minimum:
+            raise InputError("command line", name, f"must be >= {minimum}, got {value}")
+    if parents > popsize:
+        raise InputError("command line", "--parents", f"must not exceed --popsize ({popsize})")
+    options = EvolutionOptions(
+        generations=generations, popsize=popsize, parents=parents, seed=seed, workers=workers
+    )
+    checkpoint = checkpoint or f"{out}.checkpoint"
+    if resume and not Path(checkpoint).exists():
+        raise InputError(str(checkpoint), "--resume", "no checkpoint to resume from")
+    latest = {}
+    previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    try:
+        state = evolve(
+            options,
+            checkpoint,
+            resume,
+            progress=progress,
+            on_generation=lambda s: latest.update(state=s),
+        )
+    except KeyboardInterrupt:
+        if Path(checkpoint).exists():
+            saved_options, saved = load_checkpoint(checkpoint)
+            write_json(out, result_record(saved, saved_options, command=command, interrupted=True))
+        raise
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    if resume:
+        options, _ = load_checkpoint(checkpoint)
+    record = result_record(state, options, command=command)
+    write_json(out, record)
+    return record

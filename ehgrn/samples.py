@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ehgrn.upper.pattern import PatternField
+from ehgrn.upper.pattern import Pattern, PatternField
 
 
 @dataclass(frozen=True)
@@ -29,8 +29,9 @@ class Sample:
     target_positions: NDArray  # (T, 2) m
     obstacle_positions: NDArray  # (O, 2) m
     obstacle_radii: NDArray  # (O,) m
-    pattern_count: int
-    pattern: PatternField | None  # the leading pattern, when regenerated since the last sample
+    pattern_count: int  # distinct patterns the swarm holds
+    pattern: PatternField | None  # the leading pattern field, when regenerated since last sample
+    curves: list[Pattern] | None  # every distinct pattern held, when regenerated since then
     new_robot_contacts: int
     max_speed_since_last: float  # m/s
     min_clearance_since_last: float | None  # m, robot surface to obstacle surface

@@ -58,7 +58,8 @@ def test_robots_converge_onto_the_ring_and_keep_apart():
     np.fill_diagonal(gaps, np.inf)
     assert gaps.min() > 1.0
     assert metrics["robot_collisions"] == 0 and metrics["entrapment_ratio"] == 1.0
-    assert len(set(simulation.controller.claims.tolist())) == 8
+    steering = simulation.controller.steering_to
+    assert len(np.unique(np.round(steering, 6), axis=0)) == 8, "every robot has a slot of its own"
 
 
 def test_diffusion_points_away_from_neighbours_within_reach():
@@ -142,3 +143,33 @@ def test_a_physics_blow_up_stops_the_run_with_a_clear_error(monkeypatch):
     monkeypatch.setattr(simulation, "_move_mocap", explode)
     with pytest.raises(SimulationError, match="diverged"):
         simulation.run()
+
+
+def test_organisers_give_every_robot_its_own_slot_where_eq20_alone_bunches_them():
+    count = 6
+    positions = np.column_stack([np.linspace(-1.0, 1.0, count), np.full(count, -5.0)])
+    links = ~np.eye(count, dtype=bool)
+    sensing = Sensing(
+        time=0.0,
+        positions=positions,
+        headings=np.zeros(count),
+        active=np.ones(count, bool),
+        target_positions=np.zeros((1, 2)),
+        target_visible=np.ones((count, 1), bool),
+        obstacle_positions=np.zeros((0, 2)),
+        obstacle_radii=np.zeros(0),
+        obstacle_visible=np.zeros((count, 0), bool),
+        radio_links=links,
+    )
+    import dataclasses
+
+    chosen = {}
+    for rule in ("assignment", "nearest"):
+        controller = SwarmController(
+            count, preset("paper"), dataclasses.replace(SETTINGS, slot_rule=rule)
+        )
+        controller.update_patterns(sensing)
+        controller.control_step(sensing)
+        chosen[rule] = len(np.unique(np.round(controller.steering_to, 6), axis=0))
+    assert chosen["assignment"] == count
+    assert chosen["nearest"] < count

@@ -13,15 +13,16 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import linear_sum_assignment
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
-from ehgrn.lower.slots import resolve_claims
+from ehgrn.lower.slots import nearest_slots
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-from ehgrn.upper.pattern import PatternField, generate_patterns
+from ehgrn.upper.pattern import Pattern, PatternField, generate_patterns
 
 NO_PATTERN = -1
 
@@ -50,6 +51,9 @@ class ControllerSettings:
     axle_length: float  # m
     wheel_radius: float  # m
     obstacles_in_upper_layer: bool = True
+    #: "assignment": slots assigned by the organisers (minimum total squared distance);
+    #: "nearest": every robot takes its nearest slot, the paper's Eq. 20 alone.
+    slot_rule: str = "assignment"
     #: Wheel rims are commanded to at most (1 - margin) * max_speed: contact dynamics were
     #: measured to carry the body up to 1 % past its rims (docs/model.md).
     speed_margin: float = 0.02
@@ -82,10 +86,12 @@ class SwarmController:
         self.internal_state = np.zeros((count, 2))
         self.pattern_of = np.full(count, NO_PATTERN, dtype=np.int64)
         self.rank = np.full(count, -1.0)
-        self.claims = np.full(count, -1, dtype=np.int64)
+        self.assigned_pattern = np.full(count, NO_PATTERN, dtype=np.int64)
+        self.assigned_slot = np.zeros(count, dtype=np.int64)
         self.organising = np.zeros(count, dtype=bool)
         self.steering_to = np.full((count, 2), np.nan)
         self.patterns: list[PatternField] = []
+        self.pattern_targets: list[list[tuple[int, ...]]] = []
         self.regenerations = 0
         self._cache: dict[bytes, int] = {}
 
@@ -114,14 +120,29 @@ class SwarmController:
                 sensing.target_positions[targets_known],
                 sensing.obstacle_positions[obstacles_known],
                 int(members.sum()),
+                np.flatnonzero(targets_known),
             )
-            organisers = np.flatnonzero(members & self.organising)
-            self._adopt(organisers, np.full(len(organisers), index))
+            organisers = members & self.organising
+            self.pattern_of[organisers] = index
+            self._assign(np.flatnonzero(members), index, sensing.positions)
             self.rank[organisers] = (
                 self.regenerations * 1000.0 + targets_known.sum() + obstacles_known.sum()
             )
 
-    def _pattern_index(self, targets: NDArray, obstacles: NDArray, swarm_size: int) -> int:
+    def _assign(self, members: NDArray[np.int64], index: int, positions: NDArray) -> None:
+        """The organisers know every member's position from the component's messages; they
+        give each member a slot, minimising the total squared distance (Hungarian method)."""
+        slots = self.patterns[index].slots
+        if len(slots) == 0:
+            return
+        costs = np.sum((positions[members, None, :] - slots[None]) ** 2, axis=2)
+        rows, columns = linear_sum_assignment(costs)
+        self.assigned_pattern[members[rows]] = index
+        self.assigned_slot[members[rows]] = columns
+
+    def _pattern_index(
+        self, targets: NDArray, obstacles: NDArray, swarm_size: int, target_ids: NDArray
+    ) -> int:
         key = np.concatenate([targets.ravel(), [np.nan], obstacles.ravel(), [swarm_size]]).tobytes()
         if key not in self._cache:
             self.patterns.append(
@@ -135,7 +156,21 @@ class SwarmController:
                 )
             )
             self._cache[key] = len(self.patterns) - 1
+            self.pattern_targets.append(
+                [tuple(target_ids[p.targets].tolist()) for p in self.patterns[-1].patterns]
+            )
         return self._cache[key]
+
+    def held_patterns(self) -> list[Pattern]:
+        """Every distinct pattern the working swarm holds: those of all its radio components,
+        a pattern enclosing the same targets as another counted once (for observers)."""
+        seen: dict[tuple, Pattern] = {}
+        for index in np.unique(self.pattern_of[self.pattern_of >= 0]):
+            for pattern, targets in zip(
+                self.patterns[index].patterns, self.pattern_targets[index], strict=True
+            ):
+                seen.setdefault(targets, pattern)
+        return list(seen.values())
 
     @property
     def leading_pattern(self) -> PatternField | None:
@@ -173,55 +208,32 @@ class SwarmController:
         return left, right
 
     def _relay_patterns(self, sensing: Sensing) -> None:
-        """One hop: each robot takes the best-ranked pattern among itself and its neighbours."""
+        """One hop: each robot takes the best-ranked pattern among itself and its neighbours
+        (the message carries the slots and the organisers' slot assignment)."""
         heard = sensing.radio_links | np.eye(self.robot_count, dtype=bool)
         offered = np.where(heard, self.rank[None, :], -np.inf)
         best = np.argmax(offered, axis=1)
-        better = np.flatnonzero(
-            (offered[np.arange(self.robot_count), best] > self.rank) & sensing.active
-        )
-        self._adopt(better, self.pattern_of[best[better]])
+        better = (offered[np.arange(self.robot_count), best] > self.rank) & sensing.active
+        self.pattern_of[better] = self.pattern_of[best[better]]
         self.rank[better] = self.rank[best[better]]
 
-    def _adopt(self, robots: NDArray[np.int64], patterns: NDArray[np.int64]) -> None:
-        """Robots switch to new patterns; each claim moves to the new slot nearest the slot it
-        held, so claims follow a pattern that morphs, splits or merges."""
-        previous = self.pattern_of[robots]
-        self.pattern_of[robots] = patterns
-        for old, new in {(int(a), int(b)) for a, b in zip(previous, patterns, strict=True)}:
-            movers = robots[(previous == old) & (patterns == new)]
-            if old == new:
-                continue
-            new_slots = self.patterns[new].slots
-            held = self.claims[movers]
-            if old < 0 or len(new_slots) == 0:
-                self.claims[movers] = -1
-                continue
-            old_slots = self.patterns[old].slots
-            valid = (held >= 0) & (held < len(old_slots))
-            carried = np.full(len(movers), -1, dtype=np.int64)
-            if valid.any():
-                where = old_slots[held[valid]]
-                carried[valid] = np.argmin(
-                    np.linalg.norm(where[:, None] - new_slots[None], axis=2), axis=1
-                )
-            self.claims[movers] = carried
-
     def _assign_slots(self, sensing: Sensing) -> None:
+        """Each robot steers to the slot its pattern's message assigns it; a robot the message
+        has no slot for takes its nearest slot (Eq. 20)."""
         self.steering_to[:] = np.nan
-        for index in np.unique(self.pattern_of[(self.pattern_of >= 0) & sensing.active]):
+        holding = (self.pattern_of >= 0) & sensing.active
+        assigned = holding & (self.assigned_pattern == self.pattern_of)
+        if self.settings.slot_rule == "assignment" and assigned.any():
+            for index in np.unique(self.pattern_of[assigned]):
+                robots = np.flatnonzero(assigned & (self.pattern_of == index))
+                self.steering_to[robots] = self.patterns[index].slots[self.assigned_slot[robots]]
+        else:
+            assigned[:] = False
+        for index in np.unique(self.pattern_of[holding & ~assigned]):
             slots = self.patterns[index].slots
-            members = np.flatnonzero((self.pattern_of == index) & sensing.active)
-            if len(slots) == 0:
-                continue
-            self.claims[members] = np.where(
-                self.claims[members] >= len(slots), -1, self.claims[members]
-            )
-            links = sensing.radio_links[np.ix_(members, members)]
-            self.claims[members] = resolve_claims(
-                sensing.positions[members], slots, self.claims[members], links
-            )
-            self.steering_to[members] = slots[self.claims[members]]
+            robots = np.flatnonzero(holding & ~assigned & (self.pattern_of == index))
+            if len(slots):
+                self.steering_to[robots] = slots[nearest_slots(sensing.positions[robots], slots)]
         self._follow_organisers(sensing)
 
     def _follow_organisers(self, sensing: Sensing) -> None:

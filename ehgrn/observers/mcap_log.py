@@ -264,9 +264,9 @@ class McapLogger:
             _entity(stamp, "targets", cylinders=targets),
             _entity(stamp, "obstacles", cylinders=obstacles),
         ]
-        if sample.pattern is not None:
+        if sample.curves is not None:
             lines, slots = [], []
-            for pattern in sample.pattern.patterns:
+            for pattern in sample.curves:
                 curve = np.round(pattern.curve.samples, 4)
                 lines.append(
                     {
@@ -341,9 +341,9 @@ class McapLogger:
                         "slots": np.round(p.slots, 4).tolist(),
                         "closed": p.closed,
                     }
-                    for p in sample.pattern.patterns
+                    for p in sample.curves
                 ]
-                if sample.pattern is not None
+                if sample.curves is not None
                 else None
             ),
         }

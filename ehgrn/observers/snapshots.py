@@ -9,6 +9,7 @@ import numpy as np
 from ehgrn.observers.overlay import Overlay
 from ehgrn.observers.render import SnapshotRenderer, snapshot_name
 from ehgrn.samples import Sample
+from ehgrn.upper.pattern import Pattern
 
 
 def framing_points(scene, start_poses: np.ndarray) -> np.ndarray:
@@ -30,7 +31,7 @@ def framing_points(scene, start_poses: np.ndarray) -> np.ndarray:
     return np.vstack([p.reshape(-1, 2) for p in parts])
 
 
-def overlay_from_sample(sample: Sample, pattern) -> Overlay:
+def overlay_from_sample(sample: Sample, curves: list[Pattern] | None) -> Overlay:
     return Overlay(
         time=sample.time,
         positions=sample.positions,
@@ -39,8 +40,8 @@ def overlay_from_sample(sample: Sample, pattern) -> Overlay:
         active=sample.active,
         target_positions=sample.target_positions,
         obstacle_positions=sample.obstacle_positions,
-        curves=[p.curve.samples for p in pattern.patterns] if pattern else [],
-        slots=pattern.slots if pattern else np.zeros((0, 2)),
+        curves=[p.curve.samples for p in curves or []],
+        slots=np.vstack([p.slots for p in curves]) if curves else np.zeros((0, 2)),
     )
 
 
@@ -62,17 +63,15 @@ class SnapshotObserver:
             self.height,
         )
         self.pending = list(self.times)
-        self.pattern = None
+        self.curves = None
 
     def sample(self, sample: Sample) -> None:
-        if sample.pattern is not None:
-            self.pattern = sample.pattern
+        if sample.curves is not None:
+            self.curves = sample.curves
         while self.pending and sample.time >= self.pending[0] - 1e-6:
             requested = self.pending.pop(0)
             path = self.directory / snapshot_name(requested)
-            self.renderer.save(
-                self.simulation.data, overlay_from_sample(sample, self.pattern), path
-            )
+            self.renderer.save(self.simulation.data, overlay_from_sample(sample, self.curves), path)
             self.written.append(path)
 
     def finish(self, simulation) -> None:

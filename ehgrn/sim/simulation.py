@@ -234,6 +234,7 @@ class Simulation:
         what the run's own metrics saw."""
         positions, headings = self.poses()
         pattern = self.controller.leading_pattern
+        held = self.controller.held_patterns()
         clearance = self._window_clearance
         sample = Sample(
             time=round(self.time, 9),
@@ -248,8 +249,9 @@ class Simulation:
             target_positions=_quantise(self.scene.target_positions(self.time)),
             obstacle_positions=_quantise(self.scene.obstacle_positions(self.time)),
             obstacle_radii=self.scene.obstacle_radii,
-            pattern_count=len(pattern.patterns) if pattern else 0,
+            pattern_count=len(held),
             pattern=pattern if self._fresh_pattern else None,
+            curves=held if self._fresh_pattern else None,
             new_robot_contacts=self._new_contacts,
             max_speed_since_last=round(self._window_max_speed, SAMPLE_DECIMALS),
             min_clearance_since_last=(

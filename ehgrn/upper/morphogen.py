@@ -22,20 +22,11 @@ def _expand(parameter: NDArray, field_ndim: int) -> NDArray:
 
 
 def _combine_three(inputs: list[FloatArray], theta: NDArray, logic: NDArray, slope: float):
-    """c_4 over the three regulated genes: AND multiplies, OR sums, XOR is "exactly one high".
-
-    Only the gates some genome uses are computed.
-    """
+    """c_4 over the three regulated genes: AND multiplies, OR sums (one sigmoid serves both),
+    XOR is "exactly one high" and is computed only where a genome uses it."""
     first, second, third = inputs
-    result = np.zeros(np.broadcast_shapes(np.shape(first), np.shape(logic)))
-    if np.any(logic == Logic.AND):
-        result = np.where(
-            logic == Logic.AND, motifs.sigmoid(first * second * third, theta, slope), result
-        )
-    if np.any(logic == Logic.OR):
-        result = np.where(
-            logic == Logic.OR, motifs.sigmoid(first + second + third, theta, slope), result
-        )
+    argument = np.where(logic == Logic.OR, first + second + third, first * second * third)
+    result = motifs.sigmoid(argument, theta, slope)
     if np.any(logic == Logic.XOR):
         exclusive = sum(
             motifs.sigmoid(

@@ -48,11 +48,11 @@ def negative(x: ArrayLike, theta: ArrayLike, slope: float) -> FloatArray:
 def regulate(x: ArrayLike, theta: ArrayLike, regulation: ArrayLike, slope: float) -> FloatArray:
     """Steady state of a positive or negative regulation chosen by ``regulation`` (0 or 1).
 
-    ``regulation`` broadcasts against ``x``, so a population of genomes is one call.
+    ``1 - sig(x, theta) = sig(-x, -theta)``, so one sigmoid serves both. ``regulation``
+    broadcasts against ``x``, so a population of genomes is one call.
     """
-    activated = sigmoid(x, theta, slope)
-    inhibited = np.asarray(regulation, dtype=bool)
-    return np.where(inhibited, 1.0 - activated, activated)
+    sign = 1.0 - 2.0 * np.asarray(regulation)
+    return sigmoid(sign * np.asarray(x), sign * np.asarray(theta), slope)
 
 
 def and_gate(g1: ArrayLike, g2: ArrayLike, theta: ArrayLike, slope: float) -> FloatArray:
@@ -76,15 +76,14 @@ def combine(
 ) -> FloatArray:
     """Steady state of the two-input regulation chosen by ``logic`` (a ``Logic`` value or array).
 
-    Only the gates that ``logic`` uses are computed.
+    AND and OR differ only in the sigmoid's argument (product or sum), so one sigmoid serves
+    both; XOR is computed only where a genome uses it.
     """
-    logic = np.asarray(logic)
-    shape = np.broadcast_shapes(np.shape(g1), np.shape(g2), logic.shape)
-    result = np.zeros(shape)
-    for gate, function in ((Logic.AND, and_gate), (Logic.OR, or_gate), (Logic.XOR, xor_gate)):
-        chosen = logic == gate
-        if np.any(chosen):
-            result = np.where(chosen, function(g1, g2, theta, slope), result)
+    g1, g2, logic = np.asarray(g1), np.asarray(g2), np.asarray(logic)
+    argument = np.where(logic == Logic.OR, g1 + g2, g1 * g2)
+    result = sigmoid(argument, theta, slope)
+    if np.any(logic == Logic.XOR):
+        result = np.where(logic == Logic.XOR, xor_gate(g1, g2, theta, slope), result)
     return result
 
 

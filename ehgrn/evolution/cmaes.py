@@ -1,0 +1,204 @@
+"""CMA-ES over the 26 upper-layer parameters (pycma's ask/tell; this module owns evaluation).
+
+The paper's settings by default: population 200, 100 parents, 50 generations, theta in
+its bounds, discrete genes read as < 0.5 -> 0. The state is checkpointed after every
+generation, so an interrupted run keeps its best genome and resumes where it stopped; the
+same seed gives the same result, resumed or not.
+"""
+
+from __future__ import annotations
+
+import pickle
+import platform
+import time
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import cma
+import numpy as np
+from numpy.typing import NDArray
+
+from ehgrn import __version__
+from ehgrn.evolution.environments import TRAINING_SET, Environment
+from ehgrn.evolution.objective import ParallelObjective
+from ehgrn.outputs import atomic_path, write_json
+from ehgrn.upper.genome import LOWER_BOUNDS, UPPER_BOUNDS, genome_from_vector
+from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
+
+
+def _option(default, description: str):
+    return field(default=default, metadata={"description": description})
+
+
+@dataclass(frozen=True)
+class EvolutionOptions:
+    """Settings of one evolution run."""
+
+    generations: int = _option(50, "generations to run (paper: 50)")
+    popsize: int = _option(200, "offspring per generation, lambda (paper: 200)")
+    parents: int = _option(100, "parents selected per generation, mu (paper: 100)")
+    seed: int = _option(0, "seed of the numpy Generator that draws every sample")
+    initial_step: float = _option(0.3, "initial step size as a fraction of each bound's width")
+    resolution: float = _option(0.2, "cell size (m) of the training grids")
+    workers: int = _option(2, "processes that share a generation's evaluations")
+
+    @classmethod
+    def describe(cls) -> dict[str, str]:
+        return {f.name: f.metadata["description"] for f in fields(cls)}
+
+
+class GeneratorNormal:
+    """pycma's ``randn`` drawn from a passed-in Generator (picklable, unlike a lambda)."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def __call__(self, *shape: int) -> NDArray:
+        return self.rng.standard_normal(shape)
+
+
+@dataclass
+class EvolutionState:
+    strategy: cma.CMAEvolutionStrategy
+    generation: int = 0
+    history: list[dict] = field(default_factory=list)
+    best_vector: NDArray | None = None
+    best_fitness: float = float("inf")
+    elapsed: float = 0.0
+
+
+def _new_state(options: EvolutionOptions) -> EvolutionState:
+    rng = np.random.default_rng(options.seed)
+    width = UPPER_BOUNDS - LOWER_BOUNDS
+    start = LOWER_BOUNDS + width * rng.uniform(0.3, 0.7, size=width.shape)
+    strategy = cma.CMAEvolutionStrategy(
+        start,
+        1.0,
+        {
+            "bounds": [LOWER_BOUNDS.tolist(), UPPER_BOUNDS.tolist()],
+            "CMA_stds": (options.initial_step * width).tolist(),
+            "popsize": options.popsize,
+            "CMA_mu": options.parents,
+            "seed": np.nan,
+            "randn": GeneratorNormal(rng),
+            "verbose": -9,
+            "verb_log": 0,
+            "verb_disp": 0,
+            "maxiter": options.generations,
+            "tolfun": 0.0,
+            "tolflatfitness": options.generations + 1,
+            "tolstagnation": options.generations + 1,
+            "tolx": 0.0,
+        },
+    )
+    return EvolutionState(strategy)
+
+
+def save_checkpoint(state: EvolutionState, options: EvolutionOptions, path: str | Path) -> None:
+    with atomic_path(path) as temporary:
+        temporary.write_bytes(pickle.dumps({"options": asdict(options), "state": state}))
+
+
+def load_checkpoint(path: str | Path) -> tuple[EvolutionOptions, EvolutionState]:
+    data = pickle.loads(Path(path).read_bytes())
+    return EvolutionOptions(**data["options"]), data["state"]
+
+
+def evolve(
+    options: EvolutionOptions,
+    checkpoint: str | Path | None = None,
+    resume: bool = False,
+    environments: tuple[Environment, ...] = TRAINING_SET,
+    progress: bool = False,
+    on_generation=None,
+) -> EvolutionState:
+    """Run (or resume) CMA-ES. ``on_generation(state)`` is called after each generation."""
+    if resume and checkpoint and Path(checkpoint).exists():
+        saved_options, state = load_checkpoint(checkpoint)
+        options = EvolutionOptions(**{**asdict(saved_options), "generations": options.generations})
+    else:
+        state = _new_state(options)
+    upper = UpperLayerOptions(resolution=options.resolution)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=options.generations,
+            initial=state.generation,
+            desc="evolve",
+            unit="gen",
+            leave=False,
+            dynamic_ncols=True,
+        )
+    with ParallelObjective(environments, upper, PatternRequirement(), options.workers) as objective:
+        while state.generation < options.generations:
+            started = time.perf_counter()
+            candidates = np.array(state.strategy.ask())
+            scores = objective(candidates)
+            state.strategy.tell(list(candidates), scores.tolist())
+            best = int(np.argmin(scores))
+            if scores[best] < state.best_fitness:
+                state.best_fitness = float(scores[best])
+                state.best_vector = candidates[best].copy()
+            state.generation += 1
+            state.elapsed += time.perf_counter() - started
+            state.history.append(
+                {
+                    "generation": state.generation,
+                    "best": float(scores[best]),
+                    "median": float(np.median(scores)),
+                    "best_so_far": state.best_fitness,
+                    "evaluations": state.generation * options.popsize,
+                }
+            )
+            if checkpoint:
+                save_checkpoint(state, options, checkpoint)
+            if bar is not None:
+                bar.set_postfix(best=f"{state.best_fitness:.4f}", median=f"{np.median(scores):.4f}")
+                bar.update(1)
+            if on_generation is not None:
+                on_generation(state)
+    if bar is not None:
+        bar.close()
+    return state
+
+
+def result_record(
+    state: EvolutionState,
+    options: EvolutionOptions,
+    environments: tuple[Environment, ...] = TRAINING_SET,
+    command: str = "",
+    interrupted: bool = False,
+) -> dict:
+    """The output file: genome, fitness, history, settings, training set and versions."""
+    import scipy
+    import sklearn
+
+    genome = genome_from_vector(state.best_vector)
+    return {
+        "genome": genome.to_dict(),
+        "fitness": state.best_fitness,
+        "vector": state.best_vector.tolist(),
+        "generations_run": state.generation,
+        "interrupted": interrupted,
+        "history": state.history,
+        "settings": asdict(options),
+        "settings_described": EvolutionOptions.describe(),
+        "upper_layer": asdict(UpperLayerOptions(resolution=options.resolution)),
+        "training_set": [env.to_dict() for env in environments],
+        "elapsed_s": state.elapsed,
+        "command": command,
+        "versions": {
+            "ehgrn": __version__,
+            "cma": cma.__version__,
+            "numpy": np.__version__,
+            "scipy": scipy.__version__,
+            "scikit-learn": sklearn.__version__,
+            "python": platform.python_version(),
+        },
+    }
+
+
+def write_result(path: str | Path, record: dict) -> None:
+    write_json(path, record)

@@ -1,0 +1,139 @@
+"""Eq. 7 averaged over environments, for a whole population at once.
+
+Per environment the grid, the protein fields and the per-cell terms of Eq. 7 do not depend
+on the genome, so they are computed once; a generation is then one morphogen evaluation of
+shape (population, cells) per environment, in float32, and a masked matrix product.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ehgrn.evolution.environments import Environment
+from ehgrn.upper.candidates import candidate_mask
+from ehgrn.upper.fitness import fitness_of_masks, point_costs
+from ehgrn.upper.genome import decode
+from ehgrn.upper.morphogen import morphogen_steady
+from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
+from ehgrn.upper.proteins import Grid, protein_field
+
+MEMBERS_PER_PASS = 8
+
+
+@dataclass(frozen=True)
+class PreparedEnvironment:
+    target_protein: NDArray
+    obstacle_protein: NDArray
+    target_term: NDArray
+    obstacle_term: NDArray
+
+
+def prepare(
+    environment: Environment, options: UpperLayerOptions, requirement: PatternRequirement
+) -> PreparedEnvironment:
+    targets, obstacles = environment.target_array, environment.obstacle_array
+    grid = Grid.covering(np.vstack([targets, obstacles]), options.margin, options.resolution)
+    cells = grid.cell_centres()
+    target_term, obstacle_term = point_costs(cells, targets, obstacles, requirement)
+    return PreparedEnvironment(
+        protein_field(cells, targets, options.protein_sigma).astype(np.float32),
+        protein_field(cells, obstacles, options.protein_sigma).astype(np.float32),
+        target_term,
+        obstacle_term,
+    )
+
+
+class Objective:
+    """Mean Eq. 7 fitness over environments of continuous 26-vectors (lower is better)."""
+
+    def __init__(
+        self,
+        environments: Sequence[Environment],
+        options: UpperLayerOptions,
+        requirement: PatternRequirement,
+    ) -> None:
+        self.options = options
+        self.prepared = [prepare(env, options, requirement) for env in environments]
+
+    def per_environment(self, vectors: NDArray) -> NDArray:
+        """Fitness (P, E) of each member in each environment, ``MEMBERS_PER_PASS`` members at a
+        time so that the temporaries stay in cache."""
+        theta, regulation, logic = decode(np.atleast_2d(vectors))
+        theta = theta.astype(np.float32)
+        result = np.empty((len(theta), len(self.prepared)))
+        for start in range(0, len(theta), MEMBERS_PER_PASS):
+            part = slice(start, start + MEMBERS_PER_PASS)
+            for column, env in enumerate(self.prepared):
+                morphogen = morphogen_steady(
+                    env.target_protein,
+                    env.obstacle_protein,
+                    theta[part],
+                    regulation[part],
+                    logic[part],
+                    self.options.slope,
+                )
+                masks = candidate_mask(morphogen, self.options.candidate_fraction)
+                result[part, column] = fitness_of_masks(masks, env.target_term, env.obstacle_term)
+        return result
+
+    def __call__(self, vectors: NDArray) -> NDArray:
+        return self.per_environment(vectors).mean(axis=1)
+
+
+_WORKER_OBJECTIVE: Objective | None = None
+
+
+def _start_worker(environments, options, requirement) -> None:
+    global _WORKER_OBJECTIVE
+    _WORKER_OBJECTIVE = Objective(environments, options, requirement)
+
+
+def _evaluate_in_worker(vectors: NDArray) -> NDArray:
+    return _WORKER_OBJECTIVE.per_environment(vectors)
+
+
+class ParallelObjective:
+    """The same objective with the population split over worker processes (a context
+    manager: the workers stop on exit)."""
+
+    def __init__(
+        self,
+        environments: Sequence[Environment],
+        options: UpperLayerOptions,
+        requirement: PatternRequirement,
+        workers: int,
+    ) -> None:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.workers = max(1, workers)
+        self.local = Objective(environments, options, requirement) if self.workers == 1 else None
+        self.pool = None
+        if self.workers > 1:
+            self.pool = ProcessPoolExecutor(
+                self.workers,
+                mp_context=multiprocessing.get_context("fork"),
+                initializer=_start_worker,
+                initargs=(environments, options, requirement),
+            )
+
+    def per_environment(self, vectors: NDArray) -> NDArray:
+        vectors = np.atleast_2d(vectors)
+        if self.pool is None:
+            return self.local.per_environment(vectors)
+        chunks = np.array_split(vectors, self.workers)
+        return np.vstack(list(self.pool.map(_evaluate_in_worker, chunks)))
+
+    def __call__(self, vectors: NDArray) -> NDArray:
+        return self.per_environment(vectors).mean(axis=1)
+
+    def __enter__(self) -> ParallelObjective:
+        return self
+
+    def __exit__(self, *_) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
