@@ -1,0 +1,144 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ehgrn.evolution.cmaes import EvolutionOptions, evolve, result_record
+from ehgrn.evolution.environments import HELD_OUT_SET, TRAINING_SET
+from ehgrn.evolution.objective import Objective
+from ehgrn.jobs import evolve_job
+from ehgrn.upper.genome import LOWER_BOUNDS, UPPER_BOUNDS, load_genome, preset
+from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
+
+from .conftest import ROOT
+
+SMALL = EvolutionOptions(generations=6, popsize=24, parents=12, seed=5, workers=1)
+
+
+def test_a_short_run_improves_on_its_first_generation():
+    state = evolve(SMALL)
+    first = state.history[0]["best"]
+    assert state.best_fitness < first
+    assert [h["generation"] for h in state.history] == list(range(1, 7))
+
+
+def test_every_evaluated_genome_is_decoded_within_bounds(monkeypatch):
+    seen = []
+    original = Objective.per_environment
+
+    def spy(self, vectors):
+        seen.append(np.array(vectors))
+        return original(self, vectors)
+
+    monkeypatch.setattr(Objective, "per_environment", spy)
+    evolve(EvolutionOptions(generations=3, popsize=16, parents=8, seed=1, workers=1))
+    evaluated = np.vstack(seen)
+    assert len(evaluated) == 48
+    assert np.all(evaluated >= LOWER_BOUNDS - 1e-12) and np.all(evaluated <= UPPER_BOUNDS + 1e-12)
+
+
+def test_same_seed_reproduces_and_another_seed_differs():
+    first, second = evolve(SMALL), evolve(SMALL)
+    other = evolve(EvolutionOptions(**{**SMALL.__dict__, "seed": 6}))
+    assert np.array_equal(first.best_vector, second.best_vector)
+    assert first.history == second.history
+    assert not np.array_equal(first.best_vector, other.best_vector)
+
+
+def test_two_workers_give_the_same_result_as_one():
+    one = evolve(SMALL)
+    two = evolve(EvolutionOptions(**{**SMALL.__dict__, "workers": 2}))
+    assert np.array_equal(one.best_vector, two.best_vector)
+
+
+def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
+    checkpoint = tmp_path / "run.checkpoint"
+    whole = evolve(SMALL)
+
+    class Stop(Exception):
+        pass
+
+    def stop_after_three(state):
+        if state.generation == 3:
+            raise Stop
+
+    with pytest.raises(Stop):
+        evolve(SMALL, checkpoint, on_generation=stop_after_three)
+    resumed = evolve(SMALL, checkpoint, resume=True)
+    assert resumed.generation == 6
+    assert np.array_equal(resumed.best_vector, whole.best_vector)
+
+
+def test_saved_result_loads_back_with_the_same_fitness(tmp_path):
+    out = tmp_path / "evolved.json"
+    record = evolve_job(6, 24, 12, 5, out, workers=1)
+    data = json.loads(out.read_text())
+    assert {"genome", "fitness", "history", "settings", "training_set", "versions"} <= set(data)
+    assert len(data["training_set"]) == len(TRAINING_SET)
+    genome = load_genome(out)
+    objective = Objective(TRAINING_SET, UpperLayerOptions(resolution=0.2), PatternRequirement())
+    assert objective(np.array(data["vector"]))[0] == pytest.approx(record["fitness"])
+    assert np.allclose(genome.theta, np.clip(data["vector"][:13], 0, UPPER_BOUNDS[:13]))
+
+
+def test_result_record_names_the_versions_and_settings():
+    state = evolve(EvolutionOptions(generations=1, popsize=8, parents=4, workers=1))
+    record = result_record(state, SMALL)
+    assert {"ehgrn", "cma", "numpy", "python"} <= set(record["versions"])
+    assert record["settings"]["popsize"] == 24
+
+
+@pytest.mark.parametrize(
+    ("content", "field"),
+    [("{broken", "params"), ('{"genome": {"format_version": 1, "theta": [9.0]}}', "theta")],
+)
+def test_bad_parameter_file_in_a_scene_exits_2(tmp_path, content, field):
+    params = tmp_path / "params.json"
+    params.write_text(content)
+    scene = tmp_path / "scene.toml"
+    scene.write_text(
+        f'name = "s"\nduration = 1.0\n[swarm]\ncount = 2\n'
+        f"spawn = {{ center = [0.0, -5.0], radius = 1.0 }}\n"
+        f'[[targets]]\nposition = [0.0, 0.0]\n[pattern]\nparams = "{params}"\n'
+    )
+    process = subprocess.run(
+        [sys.executable, "-m", "ehgrn.cli", "run", str(scene)], capture_output=True, text=True
+    )
+    assert process.returncode == 2
+    assert str(params) in process.stderr and field in process.stderr
+    assert len(process.stderr.strip().splitlines()) == 1
+
+
+def test_out_of_bounds_theta_is_refused(tmp_path):
+    data = {"genome": preset("paper").to_dict()}
+    data["genome"]["theta"][7] = 2.5
+    path = tmp_path / "oob.json"
+    path.write_text(json.dumps(data))
+    scene = ROOT / "scenes" / "single_target.toml"
+    process = subprocess.run(
+        [sys.executable, "-m", "ehgrn.cli", "pattern", str(scene), "--params", str(path)],
+        capture_output=True,
+        text=True,
+    )
+    assert process.returncode == 2
+    assert "theta[7]" in process.stderr and "outside [0, 2]" in process.stderr
+
+
+def test_default_is_at_least_as_fit_as_paper_on_most_held_out_environments():
+    objective = Objective(HELD_OUT_SET, UpperLayerOptions(), PatternRequirement())
+    scores = objective(np.vstack([preset("paper").to_vector(), preset("default").to_vector()]))
+    per_environment = objective.per_environment(
+        np.vstack([preset("paper").to_vector(), preset("default").to_vector()])
+    )
+    wins = np.sum(per_environment[1] <= per_environment[0])
+    assert wins > len(HELD_OUT_SET) / 2
+    assert scores[1] < scores[0]
+
+
+def test_evolve_refuses_more_parents_than_offspring(capsys):
+    from ehgrn.cli import main
+
+    assert main(["evolve", "--popsize", "10", "--parents", "20"]) == 2
+    assert "--parents" in capsys.readouterr().err
