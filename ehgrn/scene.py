@@ -28,7 +28,7 @@ class Trajectory:
     def at(self, time: float) -> NDArray:
         """Position (m) at ``time`` (s); the ends hold before the first and after the last time."""
         if len(self.times) == 1:
-            return self.points[0].copy()
+            return self.points[0]
         return np.array([np.interp(time, self.times, self.points[:, axis]) for axis in (0, 1)])
 
 

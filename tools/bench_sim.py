@@ -19,6 +19,8 @@ import numpy as np
 
 from ehgrn.scene import load_scene, parse_scene
 from ehgrn.sim.simulation import Simulation
+from ehgrn.upper.genome import preset
+from ehgrn.upper.pattern import generate_patterns
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,6 +41,14 @@ position = [0.0, 0.0]
 """)
 
 
+def warm_up() -> float:
+    """Pay the process's one-off costs (scikit-learn's first KMeans fit loads threadpoolctl and
+    counts cores in a subprocess) before timing; returns what they cost (s)."""
+    started = time.perf_counter()
+    generate_patterns([[0.0, 0.0]], [], preset("default"), 20)
+    return time.perf_counter() - started
+
+
 def measure(count: int, seconds: float) -> tuple[float, float]:
     simulation = Simulation(swarm_scene(count, seconds))
     started = time.perf_counter()
@@ -57,26 +67,35 @@ def measure(count: int, seconds: float) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=10.0, help="sim seconds per size")
-    parser.add_argument("--robots", default="20,100,500,1000")
-    arguments = parser.parse_args()
-    print(
-        f"{'robots':>6} | {'full s':>7} | {'bare s':>7} | {'RTF full':>8} | {'RTF bare':>8} | ratio"
+    parser.add_argument(
+        "--seconds",
+        type=float,
+        default=36.0,
+        help="sim seconds per size (default 36, a paper scene's length)",
     )
+    parser.add_argument("--robots", default="20,100,500,1000")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved repeats (median)")
+    arguments = parser.parse_args()
+    print(f"one-off start-up of the first upper-layer run (excluded below): {warm_up():.3f} s\n")
+    print("| robots | sim s | full loop s | bare mj_step s | RTF full | RTF bare | full / bare |")
+    print("|---|---|---|---|---|---|---|")
     for count in [int(item) for item in arguments.robots.split(",")]:
         seconds = arguments.seconds if count <= 100 else min(arguments.seconds, 2.0)
-        full, bare = measure(count, seconds)
+        repeats = arguments.repeats if count <= 100 else 1
+        runs = [measure(count, seconds) for _ in range(repeats)]
+        full = float(np.median([run[0] for run in runs]))
+        bare = float(np.median([run[1] for run in runs]))
         print(
-            f"{count:6d} | {full:7.2f} | {bare:7.2f} | {seconds / full:8.2f} | "
-            f"{seconds / bare:8.2f} | {full / bare:5.2f}",
+            f"| {count} | {seconds:g} | {full:.2f} | {bare:.2f} | {seconds / full:.2f} | "
+            f"{seconds / bare:.2f} | {full / bare:.2f} |",
             flush=True,
         )
     scene = load_scene(ROOT / "scenes" / "fig4_two_targets_moving_obstacle.toml")
-    simulation = Simulation(scene)
-    summary = simulation.run()
+    walls = [Simulation(scene).run().wall_time for _ in range(arguments.repeats)]
+    wall = float(np.median(walls))
     print(
-        f"\nFig. 4 scene, {scene.robot_count} robots, {scene.duration:g} s: wall "
-        f"{summary.wall_time:.2f} s, real-time factor {scene.duration / summary.wall_time:.1f}"
+        f"\nFig. 4 scene, {scene.robot_count} robots, {scene.duration:g} s: wall {wall:.2f} s, "
+        f"real-time factor {scene.duration / wall:.1f} (median of {arguments.repeats})"
     )
 
 

@@ -41,6 +41,13 @@ class Sensing:
     obstacle_radii: NDArray  # (O,) m
     obstacle_visible: NDArray[np.bool_]  # (N, O) within sensing range
     radio_links: NDArray[np.bool_]  # (N, N) within comm range, both active, no self-links
+    robot_distances: NDArray | None = None  # (N, N) m, range-and-bearing sensing of robots
+
+    def distances_between_robots(self) -> NDArray:
+        if self.robot_distances is not None:
+            return self.robot_distances
+        offsets = self.positions[:, None] - self.positions[None]
+        return np.hypot(offsets[..., 0], offsets[..., 1])
 
 
 @dataclass(frozen=True)
@@ -210,6 +217,9 @@ class SwarmController:
     def _relay_patterns(self, sensing: Sensing) -> None:
         """One hop: each robot takes the best-ranked pattern among itself and its neighbours
         (the message carries the slots and the organisers' slot assignment)."""
+        working = self.rank[sensing.active]
+        if len(working) == 0 or np.all(working == working[0]):
+            return
         heard = sensing.radio_links | np.eye(self.robot_count, dtype=bool)
         offered = np.where(heard, self.rank[None, :], -np.inf)
         best = np.argmax(offered, axis=1)
@@ -224,7 +234,13 @@ class SwarmController:
         holding = (self.pattern_of >= 0) & sensing.active
         assigned = holding & (self.assigned_pattern == self.pattern_of)
         if self.settings.slot_rule == "assignment" and assigned.any():
-            for index in np.unique(self.pattern_of[assigned]):
+            held = self.pattern_of[assigned]
+            if np.all(assigned == holding) and np.all(held == held[0]):
+                slots = self.patterns[held[0]].slots
+                self.steering_to[assigned] = slots[self.assigned_slot[assigned]]
+                self._follow_organisers(sensing)
+                return
+            for index in np.unique(held):
                 robots = np.flatnonzero(assigned & (self.pattern_of == index))
                 self.steering_to[robots] = self.patterns[index].slots[self.assigned_slot[robots]]
         else:
@@ -238,6 +254,8 @@ class SwarmController:
 
     def _follow_organisers(self, sensing: Sensing) -> None:
         """Robots without a pattern head for the organising robots they hear, if any."""
+        if np.all(self.pattern_of[sensing.active] >= 0):
+            return
         leaders = sensing.radio_links & self.organising[None, :]
         heard = leaders.sum(axis=1)
         lost = sensing.active & (self.pattern_of < 0) & (heard > 0)
@@ -247,7 +265,7 @@ class SwarmController:
         """D of Eqs. 15-16 over robots and obstacles within r_n (obstacles by their surface)."""
         reach = self.settings.neighbourhood_radius
         positions = sensing.positions
-        robot_gaps = np.linalg.norm(positions[:, None] - positions[None], axis=2)
+        robot_gaps = sensing.distances_between_robots()
         talking = sensing.radio_links & (robot_gaps < reach)
         stopped = (~sensing.active)[None, :] & (robot_gaps < reach)
         np.fill_diagonal(stopped, False)

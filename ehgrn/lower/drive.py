@@ -24,7 +24,7 @@ def wheel_speeds(
     ``headings`` (N,) rad; ``turn_gain`` (1/s) turns heading error into yaw rate; commands
     slower than ``arrival_speed`` (m/s) stop the wheels.
     """
-    speed = np.linalg.norm(velocity, axis=1)
+    speed = np.hypot(velocity[:, 0], velocity[:, 1])
     error = np.arctan2(velocity[:, 1], velocity[:, 0]) - headings
     error = (error + np.pi) % (2 * np.pi) - np.pi
     forward = np.minimum(speed, max_speed) * np.maximum(np.cos(error), 0.0)

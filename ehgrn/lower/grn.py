@@ -45,7 +45,7 @@ def diffusion(
     be neighbours; ``neighbour_mask`` (N, K) says which are within r_n of each robot.
     """
     offsets = positions[:, None, :] - neighbour_positions[None, :, :]
-    distances = np.linalg.norm(offsets, axis=2)
+    distances = np.hypot(offsets[..., 0], offsets[..., 1])
     usable = neighbour_mask & (distances > 1e-9)
     units = np.where(usable[..., None], offsets / np.maximum(distances, 1e-9)[..., None], 0.0)
     return units.sum(axis=1)
@@ -70,7 +70,7 @@ def grn_step(
     z = positions - slots
     has_slot = np.all(np.isfinite(z), axis=1, keepdims=True)
     z = np.where(has_slot, z, 0.0)
-    length = np.linalg.norm(z, axis=1, keepdims=True)
+    length = np.hypot(z[:, :1], z[:, 1:])
     z = z * np.minimum(1.0, options.attraction_limit / np.maximum(length, 1e-12))
     shaped = np.where(has_slot, sigmoid_shape(z, options.alpha), 0.0)
     velocity = -options.a * z + options.m * internal_state

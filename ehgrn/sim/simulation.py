@@ -53,6 +53,11 @@ def _quantise(values: NDArray) -> NDArray:
     return np.round(values, SAMPLE_DECIMALS)
 
 
+def _distances(first: NDArray, second: NDArray) -> NDArray:
+    """Pairwise distances (m) between points (A, 2) and (B, 2)."""
+    return np.hypot(first[:, None, 0] - second[None, :, 0], first[:, None, 1] - second[None, :, 1])
+
+
 def whole_ratio(fast: float, slow: float, what: str) -> int:
     ratio = fast / slow
     if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
@@ -107,6 +112,9 @@ class Simulation:
         )
         self.observers = list(observers)
         self.active = np.ones(scene.robot_count, dtype=bool)
+        self._static_mocap = all(
+            len(t.times) == 1 for t in [*scene.targets, *(o.trajectory for o in scene.obstacles)]
+        )
         self._failure_times = [(f.time, np.array(f.robots)) for f in scene.failures]
         self._shell_to_robot = np.full(self.model.ngeom, -1, dtype=np.int64)
         self._shell_to_robot[self.arena.robot_shell_geoms] = np.arange(scene.robot_count)
@@ -149,6 +157,8 @@ class Simulation:
         return np.hypot(self.data.qvel[adr], self.data.qvel[adr + 1])
 
     def _move_mocap(self, at: float) -> None:
+        if self._static_mocap and at > 0:
+            return
         if len(self.arena.target_mocap):
             self.data.mocap_pos[self.arena.target_mocap, :2] = self.scene.target_positions(at)
         if len(self.arena.obstacle_mocap):
@@ -160,9 +170,9 @@ class Simulation:
         positions, headings = self.poses()
         targets = scene.target_positions(now)
         obstacles = scene.obstacle_positions(now)
-        to_targets = np.linalg.norm(positions[:, None] - targets[None], axis=2)
-        to_obstacles = np.linalg.norm(positions[:, None] - obstacles[None], axis=2)
-        gaps = np.linalg.norm(positions[:, None] - positions[None], axis=2)
+        to_targets = _distances(positions, targets)
+        to_obstacles = _distances(positions, obstacles)
+        gaps = _distances(positions, positions)
         links = (gaps <= scene.comm_range) & self.active[:, None] & self.active[None, :]
         np.fill_diagonal(links, False)
         return Sensing(
@@ -176,6 +186,7 @@ class Simulation:
             obstacle_radii=scene.obstacle_radii,
             obstacle_visible=to_obstacles - scene.obstacle_radii[None] <= scene.sensing_range,
             radio_links=links,
+            robot_distances=gaps,
         )
 
     # Loop --------------------------------------------------------------------------------
@@ -271,12 +282,12 @@ class Simulation:
             observer.start(self)
         started = time.perf_counter()
         try:
-            self._publish(self.make_sample())
+            self._publish()
             samples += 1
             for index in range(controls):
                 self.control_step(index)
                 if (index + 1) % controls_per_log == 0:
-                    self._publish(self.make_sample())
+                    self._publish()
                     samples += 1
                 if bar is not None:
                     bar.update(1)
@@ -289,7 +300,11 @@ class Simulation:
                 observer.finish(self)
         return RunSummary(samples=samples, wall_time=wall, sim_time=self.time)
 
-    def _publish(self, sample: Sample) -> None:
+    def _publish(self) -> None:
+        if not self.observers:
+            self._reset_window()
+            return
+        sample = self.make_sample()
         for observer in self.observers:
             observer.sample(sample)
 
