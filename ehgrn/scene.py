@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ from ehgrn.errors import InputError
 from ehgrn.upper.options import PatternRequirement
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Trajectory:
     """A point that holds still (one row) or follows a piecewise-linear path of [t, x, y]."""
 
@@ -80,16 +81,29 @@ class Scene:
     text: str = ""
 
     def target_positions(self, time: float) -> NDArray:
-        return np.array([target.at(time) for target in self.targets]).reshape(-1, 2)
+        """Target positions (T, 2, m) at ``time`` (s); the array is shared while all stand still."""
+        return _positions(self.targets, time)
 
     def obstacle_positions(self, time: float) -> NDArray:
-        return np.array([obstacle.trajectory.at(time) for obstacle in self.obstacles]).reshape(
-            -1, 2
-        )
+        """Obstacle positions (O, 2, m) at ``time`` (s)."""
+        return _positions(tuple(obstacle.trajectory for obstacle in self.obstacles), time)
 
     @property
     def obstacle_radii(self) -> NDArray:
         return np.array([obstacle.radius for obstacle in self.obstacles], dtype=float)
+
+
+@lru_cache(maxsize=64)
+def _static_positions(trajectories: tuple[Trajectory, ...]) -> NDArray:
+    positions = np.array([t.points[0] for t in trajectories], dtype=float).reshape(-1, 2)
+    positions.flags.writeable = False
+    return positions
+
+
+def _positions(trajectories: tuple[Trajectory, ...], time: float) -> NDArray:
+    if all(len(t.times) == 1 for t in trajectories):
+        return _static_positions(trajectories)
+    return np.array([t.at(time) for t in trajectories], dtype=float).reshape(-1, 2)
 
 
 class _Fields:

@@ -4,7 +4,7 @@
 
 For each swarm size: one static target, robots spawned in a disc; the full loop (sensing,
 upper layer at its rate, lower layer, drive, physics, contact bookkeeping) and bare
-``mj_step`` with the wheel commands the full loop ended on. Also times the paper's Fig. 4
+``mj_step`` replaying the wheel commands the full loop gave, control step by control step. Also times the paper's Fig. 4
 scene end to end.
 """
 
@@ -50,17 +50,28 @@ def warm_up() -> float:
 
 
 def measure(count: int, seconds: float) -> tuple[float, float]:
+    """Wall time (s) of the full loop, and of bare ``mj_step`` replaying the same wheel
+    commands into the same model (so both move the robots alike)."""
     simulation = Simulation(swarm_scene(count, seconds))
+    commands = []
+    step = simulation.control_step
+
+    def recorded(index: int) -> None:
+        step(index)
+        commands.append(simulation.data.ctrl.copy())
+
+    simulation.control_step = recorded
     started = time.perf_counter()
     simulation.run()
     full = time.perf_counter() - started
     model, data = simulation.model, simulation.data
-    steps = int(round(seconds / model.opt.timestep))
     mujoco.mj_resetData(model, data)
-    ctrl = simulation.data.ctrl.copy()
-    data.ctrl[:] = ctrl
+    mujoco.mj_forward(model, data)
+    substeps = simulation.physics_per_control
     started = time.perf_counter()
-    mujoco.mj_step(model, data, steps)
+    for ctrl in commands:
+        data.ctrl[:] = ctrl
+        mujoco.mj_step(model, data, substeps)
     bare = time.perf_counter() - started
     return full, bare
 

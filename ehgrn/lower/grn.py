@@ -42,13 +42,16 @@ def diffusion(
     """Eqs. 15-16: the sum of unit vectors pointing away from each neighbour within r_n.
 
     ``positions`` (N, 2); ``neighbour_positions`` (K, 2) are the robots and obstacles that can
-    be neighbours; ``neighbour_mask`` (N, K) says which are within r_n of each robot.
+    be neighbours; ``neighbour_mask`` (N, K) says which are within r_n of each robot. Only
+    the pairs in the mask are computed.
     """
-    offsets = positions[:, None, :] - neighbour_positions[None, :, :]
-    distances = np.hypot(offsets[..., 0], offsets[..., 1])
-    usable = neighbour_mask & (distances > 1e-9)
-    units = np.where(usable[..., None], offsets / np.maximum(distances, 1e-9)[..., None], 0.0)
-    return units.sum(axis=1)
+    robots, neighbours = np.nonzero(neighbour_mask)
+    offsets = positions[robots] - neighbour_positions[neighbours]
+    distances = np.hypot(offsets[:, 0], offsets[:, 1])
+    apart = distances > 1e-9
+    pushed = np.zeros_like(positions, dtype=float)
+    np.add.at(pushed, robots[apart], offsets[apart] / distances[apart, None])
+    return pushed
 
 
 def grn_step(

@@ -112,6 +112,8 @@ class Simulation:
         )
         self.observers = list(observers)
         self.active = np.ones(scene.robot_count, dtype=bool)
+        self._pose_index = self.arena.robot_qpos[:, None] + np.arange(7)
+        self._velocity_index = self.arena.robot_qvel[:, None] + np.arange(2)
         self._static_mocap = all(
             len(t.times) == 1 for t in [*scene.targets, *(o.trajectory for o in scene.obstacles)]
         )
@@ -144,17 +146,14 @@ class Simulation:
 
     def poses(self) -> tuple[NDArray, NDArray]:
         """Planar positions (N, 2, m) and headings (N,, rad) read from the free joints."""
-        qpos = self.data.qpos
-        adr = self.arena.robot_qpos
-        positions = np.column_stack([qpos[adr], qpos[adr + 1]])
-        w, z = qpos[adr + 3], qpos[adr + 6]
-        x, y = qpos[adr + 4], qpos[adr + 5]
+        pose = self.data.qpos[self._pose_index]  # (N, 7): x, y, z, qw, qx, qy, qz
+        w, x, y, z = pose[:, 3], pose[:, 4], pose[:, 5], pose[:, 6]
         headings = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        return positions, headings
+        return pose[:, :2], headings
 
     def planar_speeds(self) -> NDArray:
-        adr = self.arena.robot_qvel
-        return np.hypot(self.data.qvel[adr], self.data.qvel[adr + 1])
+        velocity = self.data.qvel[self._velocity_index]
+        return np.hypot(velocity[:, 0], velocity[:, 1])
 
     def _move_mocap(self, at: float) -> None:
         if self._static_mocap and at > 0:
