@@ -4,8 +4,8 @@
 
 For each swarm size: one static target, robots spawned in a disc; the full loop (sensing,
 upper layer at its rate, lower layer, drive, physics, contact bookkeeping) and bare
-``mj_step`` replaying the wheel commands the full loop gave, control step by control step. Also times the paper's Fig. 4
-scene end to end.
+``mj_step`` replaying the wheel commands the full loop gave, control step by control step.
+Also times the paper's Fig. 4 scene end to end.
 """
 
 from __future__ import annotations

@@ -138,9 +138,13 @@ class SwarmController:
 
     def _assign(self, members: NDArray[np.int64], index: int, positions: NDArray) -> None:
         """The organisers know every member's position from the component's messages; they
-        give each member a slot, minimising the total squared distance (Hungarian method)."""
+        give each member a slot, minimising the total squared distance (Hungarian method).
+        The assignment stands while the pattern and the group stay the same."""
         slots = self.patterns[index].slots
-        if len(slots) == 0:
+        unchanged = np.all(self.assigned_pattern[members] == index) and (
+            np.count_nonzero(self.assigned_pattern == index) == len(members)
+        )
+        if len(slots) == 0 or unchanged:
             return
         costs = np.sum((positions[members, None, :] - slots[None]) ** 2, axis=2)
         rows, columns = linear_sum_assignment(costs)
