@@ -133,7 +133,8 @@ def test_wheel_speeds_respect_the_cap_and_turn_toward_the_command():
     assert left[2] == right[2] == 0.0
 
 
-def test_a_physics_blow_up_stops_the_run_with_a_clear_error(monkeypatch):
+def test_a_physics_blow_up_stops_the_run_with_a_clear_error(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT where it runs
     scene = _scene("[[-6.0, -3.0, 0.0]]", duration=1.0)
     simulation = Simulation(scene, preset("paper"))
 

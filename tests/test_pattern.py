@@ -29,6 +29,14 @@ def test_two_targets_sixteen_metres_apart_make_two_patterns_sharing_the_swarm():
     assert owners == [[0], [1]]
 
 
+@pytest.mark.parametrize("count", [3, 4, 8])
+def test_every_far_apart_target_gets_its_own_pattern(count):
+    targets = [[12.0 * (i % 4), 12.0 * (i // 4)] for i in range(count)]
+    result = generate_patterns(targets, [], PAPER, 24)
+    assert len(result.patterns) == count
+    assert sorted(p.targets.tolist() for p in result.patterns) == [[i] for i in range(count)]
+
+
 @pytest.mark.parametrize("separation", [0.0, 3.0, 6.0, 8.0])
 def test_one_connected_band_is_never_cut_in_two(separation):
     result = generate_patterns([[-separation / 2, 0], [separation / 2, 0]], [], PAPER, 20)

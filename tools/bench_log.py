@@ -2,8 +2,9 @@
 
     python tools/bench_log.py [--repeats N]
 
-Prints wall time with and without the log (median of N alternating runs), their ratio, and
-the log's size per robot-second.
+Both runs carry the metrics observer, as every ``ehgrn run`` does. Prints wall time with and
+without the log (median of N alternating runs), their ratio, and the log's size per
+robot-second.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ehgrn.observers.mcap_log import McapLogger
+from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.scene import load_scene
 from ehgrn.sim.simulation import Simulation
 
@@ -23,7 +25,7 @@ SCENE = Path(__file__).resolve().parents[1] / "scenes" / "fig4_two_targets_movin
 
 def timed(with_log: bool, folder: Path) -> tuple[float, int]:
     scene = load_scene(SCENE)
-    simulation = Simulation(scene)
+    simulation = Simulation(scene, observers=[MetricsObserver()])
     path = folder / "bench.mcap"
     if with_log:
         simulation.observers.append(

@@ -23,6 +23,7 @@ def main() -> None:
     parser.add_argument("--radii", default="0.3,0.4,0.6")
     parser.add_argument("--limits", default="0.12")
     parser.add_argument("--scenes", default="")
+    parser.add_argument("--alphas", default="2.0", help="slopes alpha of Eq. 17 (1/m)")
     parser.add_argument(
         "--slot-rules",
         default="assignment",
@@ -33,22 +34,26 @@ def main() -> None:
     if arguments.scenes:
         paths = [p for p in paths if p.stem in arguments.scenes.split(",")]
     print(
-        "| slots | r_n (m) | z limit (m) | scene | entrapment | max gap (deg) | collisions | "
+        "| slots | alpha (1/m) | r_n (m) | z limit (m) | scene | entrapment | max gap (deg) | "
+        "collisions | "
         "max speed (m/s) | convergence (s) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     grid = [
-        (rule, float(radius), float(limit))
+        (rule, float(alpha), float(radius), float(limit))
         for rule in arguments.slot_rules.split(",")
+        for alpha in arguments.alphas.split(",")
         for radius in arguments.radii.split(",")
         for limit in arguments.limits.split(",")
     ]
-    for rule, radius, limit in grid:
+    for rule, alpha, radius, limit in grid:
         for path in paths:
             scene = dataclasses.replace(load_scene(path), neighbourhood_radius=radius)
             metrics = MetricsObserver()
             simulation = Simulation(
-                scene, lower_options=LowerLayerOptions(attraction_limit=limit), observers=[metrics]
+                scene,
+                lower_options=LowerLayerOptions(alpha=alpha, attraction_limit=limit),
+                observers=[metrics],
             )
             simulation.controller.settings = dataclasses.replace(
                 simulation.controller.settings, slot_rule=rule
@@ -56,7 +61,8 @@ def main() -> None:
             simulation.run()
             m = metrics.metrics
             print(
-                f"| {rule} | {radius} | {limit} | {path.stem} | {m['entrapment_ratio']:.3f} | "
+                f"| {rule} | {alpha} | {radius} | {limit} | {path.stem} | "
+                f"{m['entrapment_ratio']:.3f} | "
                 f"{m['max_gap_deg']:.1f} | {m['robot_collisions']} | {m['max_speed']:.3f} | "
                 f"{m['convergence_time']} |",
                 flush=True,

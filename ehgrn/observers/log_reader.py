@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import orjson
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
@@ -100,7 +101,7 @@ def read_log(path: str | Path) -> RunLog:
                 if record.name == "ehgrn.run":
                     metadata = dict(record.metadata)
             for _schema, _channel, message in reader.iter_messages(topics=["/swarm/state"]):
-                states.append(json.loads(message.data))
+                states.append(orjson.loads(message.data))
     except FileNotFoundError:
         raise InputError(source, "log", "does not exist") from None
     except (McapError, ValueError, KeyError, OSError) as error:

@@ -23,11 +23,13 @@ from typing import IO
 
 import mujoco
 import numpy as np
+import orjson
 from mcap.writer import CompressionType, Writer
 
 from ehgrn import __version__
 from ehgrn.samples import Sample
 
+_NUMPY = orjson.OPT_SERIALIZE_NUMPY
 CHUNK_SIZE = 256 * 1024  # bytes: a chunk closes every second or so of wall time
 FLUSH_EVERY = 2.0  # s of wall time
 GRID_CELL = 0.2  # m, the coarsest cell of the logged morphogen field
@@ -175,7 +177,7 @@ class McapLogger:
     def _write(self, topic: str, at: float, message: dict) -> None:
         stamp = nanoseconds(at)
         self._writer.add_message(
-            self._channels[topic], stamp, json.dumps(message, separators=(",", ":")).encode(), stamp
+            self._channels[topic], stamp, orjson.dumps(message, option=_NUMPY), stamp
         )
         self.messages += 1
 
@@ -317,19 +319,20 @@ class McapLogger:
 
     @staticmethod
     def _state(sample: Sample) -> dict:
+        """Arrays go to orjson as they are (it writes numpy arrays itself)."""
         return {
             "time": sample.time,
-            "positions": sample.positions.tolist(),
-            "headings": sample.headings.tolist(),
-            "internal_state": sample.internal_state.tolist(),
+            "positions": np.ascontiguousarray(sample.positions),
+            "headings": np.ascontiguousarray(sample.headings),
+            "internal_state": np.ascontiguousarray(sample.internal_state),
             "steering_to": _nullable(sample.steering_to),
-            "organising": sample.organising.tolist(),
-            "has_pattern": sample.has_pattern.tolist(),
-            "active": sample.active.tolist(),
-            "speeds": sample.speeds.tolist(),
-            "target_positions": sample.target_positions.tolist(),
-            "obstacle_positions": sample.obstacle_positions.tolist(),
-            "obstacle_radii": sample.obstacle_radii.tolist(),
+            "organising": np.ascontiguousarray(sample.organising),
+            "has_pattern": np.ascontiguousarray(sample.has_pattern),
+            "active": np.ascontiguousarray(sample.active),
+            "speeds": np.ascontiguousarray(sample.speeds),
+            "target_positions": np.ascontiguousarray(sample.target_positions),
+            "obstacle_positions": np.ascontiguousarray(sample.obstacle_positions),
+            "obstacle_radii": np.ascontiguousarray(sample.obstacle_radii),
             "pattern_count": sample.pattern_count,
             "new_robot_contacts": sample.new_robot_contacts,
             "max_speed_since_last": sample.max_speed_since_last,
@@ -337,8 +340,8 @@ class McapLogger:
             "pattern": (
                 [
                     {
-                        "points": np.round(p.curve.samples, 4).tolist(),
-                        "slots": np.round(p.slots, 4).tolist(),
+                        "points": np.round(p.curve.samples, 4),
+                        "slots": np.round(p.slots, 4),
                         "closed": p.closed,
                     }
                     for p in sample.curves

@@ -7,6 +7,7 @@ Wheel limits follow from the scene's speed cap: a wheel rim never exceeds ``max_
 from __future__ import annotations
 
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import mujoco
@@ -15,7 +16,7 @@ from numpy.typing import NDArray
 
 from ehgrn.scene import Scene
 
-MODELS = Path(__file__).resolve().parents[2] / "models"
+MODELS = Path(str(resources.files("ehgrn") / "models"))  # the repository's models/, packaged
 ROBOT_FILE = MODELS / "epuck.xml"
 WHEEL_RADIUS = 0.0205  # m
 AXLE_LENGTH = 0.053  # m, wheel separation

@@ -1,9 +1,11 @@
 """How many patterns: k-means over the candidate points, k from 1 upward (paper Section III.A).
 
-Rule: k + 1 clusters replace k when the k-means cost falls enough, ``J(k+1) < split_ratio *
-J(k)``, and the split cuts no connected piece of the candidate band in two. A ring's cost
-falls only to about 0.6 of itself when halved, two distant rings' to about 0.15, and the
-connectivity guard makes cutting one ring impossible whatever the costs.
+Rule: the smallest k whose k-means clustering cuts no connected piece of the candidate band in
+two, and in which every cluster is compact: its k-means cost J is at most ``1 / split_ratio``
+times the summed cost of the band pieces it holds. Two arcs of one ring cut by an obstacle
+(ratio about 1.7) may share a pattern; two rings 12 m apart (ratio about 6) may not; one ring
+is never cut. When k-means finds no such clustering up to the cap, the band pieces themselves
+are the clusters.
 """
 
 from __future__ import annotations
@@ -36,17 +38,47 @@ def cluster_candidates(
     stride = max(1, int(np.ceil(count / sample_size)))
     sample = points[::stride]
     sample_components = components[::stride]
-    labels = np.zeros(len(sample), dtype=np.int64)
-    centres = sample.mean(axis=0, keepdims=True)
-    cost = float(np.sum((sample - centres) ** 2))
-    for k in range(2, min(max_clusters, len(sample)) + 1):
-        model = KMeans(n_clusters=k, n_init=1, random_state=0).fit(sample)
-        if model.inertia_ >= split_ratio * cost or _cuts_a_piece(model.labels_, sample_components):
-            break
-        labels, centres, cost = model.labels_, model.cluster_centers_, float(model.inertia_)
+    _, pieces = np.unique(sample_components, return_inverse=True)
+    labels, centres = _choose_clusters(sample, pieces, max_clusters, split_ratio)
     if stride == 1:
-        return labels.astype(np.int64)
+        return labels
     return _label_by_component(points, components, sample_components, labels, centres)
+
+
+def _choose_clusters(
+    sample: NDArray, pieces: NDArray[np.int64], max_clusters: int, split_ratio: float
+) -> tuple[NDArray[np.int64], NDArray]:
+    piece_count = int(pieces.max()) + 1
+    if piece_count == 1:
+        return np.zeros(len(sample), dtype=np.int64), sample.mean(axis=0, keepdims=True)
+    piece_cost = _costs(sample, pieces, piece_count)
+    for k in range(1, min(max_clusters, piece_count) + 1):
+        if k == 1:
+            labels = np.zeros(len(sample), dtype=np.int64)
+        else:
+            labels = KMeans(n_clusters=k, n_init=2, random_state=0).fit(sample).labels_
+        if _cuts_a_piece(labels, pieces):
+            continue
+        cluster_of_piece = np.zeros(piece_count, dtype=np.int64)
+        cluster_of_piece[pieces] = labels
+        held = np.bincount(cluster_of_piece, weights=piece_cost, minlength=k)
+        if np.all(_costs(sample, labels, k) * split_ratio <= held + 1e-12):
+            return labels.astype(np.int64), _centres(sample, labels, k)
+    return pieces.astype(np.int64), _centres(sample, pieces, piece_count)
+
+
+def _centres(points: NDArray, labels: NDArray, count: int) -> NDArray:
+    sizes = np.bincount(labels, minlength=count)[:, None]
+    sums = np.column_stack(
+        [np.bincount(labels, weights=points[:, axis], minlength=count) for axis in (0, 1)]
+    )
+    return sums / np.maximum(sizes, 1)
+
+
+def _costs(points: NDArray, labels: NDArray, count: int) -> NDArray:
+    """Sum of squared distances of each group's points to its centroid (m^2), per group."""
+    squared = np.sum((points - _centres(points, labels, count)[labels]) ** 2, axis=1)
+    return np.bincount(labels, weights=squared, minlength=count)
 
 
 def _cuts_a_piece(labels: NDArray, components: NDArray) -> bool:
