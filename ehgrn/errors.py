@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 
 class InputError(Exception):
     """Bad user input. The CLI prints ``str(error)`` as one line and exits with status 2."""
@@ -13,3 +15,11 @@ class InputError(Exception):
 
 class SimulationError(RuntimeError):
     """The physics diverged or the run cannot go on; the CLI exits with status 1."""
+
+
+def read_input(path: str | Path, field: str) -> str:
+    """The text of a user's file, or an ``InputError`` naming it and ``field``."""
+    try:
+        return Path(path).read_text()
+    except OSError as error:
+        raise InputError(str(path), field, f"cannot be read ({error.strerror})") from None

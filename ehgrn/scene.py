@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ehgrn.errors import InputError
+from ehgrn.errors import InputError, read_input
 from ehgrn.upper.options import PatternRequirement
 
 
@@ -57,6 +57,10 @@ class Rates:
     log: float = 10.0
 
 
+#: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
+NEIGHBOURHOOD_RADIUS = 0.4
+
+
 @dataclass(frozen=True)
 class Scene:
     name: str
@@ -76,7 +80,7 @@ class Scene:
     params: str
     rates: Rates = field(default_factory=Rates)
     failures: tuple[Failure, ...] = ()
-    neighbourhood_radius: float = 0.4  # m, r_n of Eqs. 15-16
+    neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
     source: str = "<scene>"
     text: str = ""
 
@@ -264,7 +268,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     sensing_range = swarm.number("sensing_range", 10.0, positive=True)
     comm_range = swarm.number("comm_range", 5.0, positive=True)
     max_speed = swarm.number("max_speed", 0.8, positive=True)
-    neighbourhood_radius = swarm.number("neighbourhood_radius", 0.4, positive=True)
+    neighbourhood_radius = swarm.number("neighbourhood_radius", NEIGHBOURHOOD_RADIUS, positive=True)
     swarm.finish()
 
     targets = []
@@ -280,10 +284,11 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         fields.finish()
 
     pattern = _Fields(root.raw("pattern", {}), source, "pattern")
+    paper = PatternRequirement()
     requirement = PatternRequirement(
-        d_min=pattern.number("d_min", 2.0, positive=True),
-        d_max=pattern.number("d_max", 4.0, positive=True),
-        d_obs_min=pattern.number("d_obs_min", 4.0, positive=True),
+        d_min=pattern.number("d_min", paper.d_min, positive=True),
+        d_max=pattern.number("d_max", paper.d_max, positive=True),
+        d_obs_min=pattern.number("d_obs_min", paper.d_obs_min, positive=True),
     )
     if requirement.d_max <= requirement.d_min:
         raise pattern.fail(
@@ -294,11 +299,12 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     pattern.finish()
 
     rates_table = _Fields(root.raw("rates", {}), source, "rates")
+    default_rates = Rates()
     rates = Rates(
-        physics=rates_table.number("physics_hz", 200.0, positive=True),
-        control=rates_table.number("control_hz", 20.0, positive=True),
-        upper=rates_table.number("upper_hz", 2.0, positive=True),
-        log=rates_table.number("log_hz", 10.0, positive=True),
+        physics=rates_table.number("physics_hz", default_rates.physics, positive=True),
+        control=rates_table.number("control_hz", default_rates.control, positive=True),
+        upper=rates_table.number("upper_hz", default_rates.upper, positive=True),
+        log=rates_table.number("log_hz", default_rates.log, positive=True),
     )
     rates_table.finish()
     _check_rates(rates, source)
@@ -361,9 +367,4 @@ def _check_rates(rates: Rates, source: str) -> None:
 
 
 def load_scene(path: str | Path) -> Scene:
-    source = str(path)
-    try:
-        text = Path(path).read_text()
-    except OSError as error:
-        raise InputError(source, "scene", f"cannot be read ({error.strerror})") from None
-    return parse_scene(text, source)
+    return parse_scene(read_input(path, "scene"), str(path))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import pickle
 import platform
 import time
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import cma
@@ -23,28 +23,20 @@ from ehgrn.evolution.environments import TRAINING_SET, Environment
 from ehgrn.evolution.objective import ParallelObjective
 from ehgrn.outputs import atomic_path, write_json
 from ehgrn.upper.genome import LOWER_BOUNDS, UPPER_BOUNDS, genome_from_vector
-from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-
-
-def _option(default, description: str):
-    return field(default=default, metadata={"description": description})
+from ehgrn.upper.options import PatternRequirement, UpperLayerOptions, describe, option
 
 
 @dataclass(frozen=True)
 class EvolutionOptions:
     """Settings of one evolution run."""
 
-    generations: int = _option(50, "generations to run (paper: 50)")
-    popsize: int = _option(200, "offspring per generation, lambda (paper: 200)")
-    parents: int = _option(100, "parents selected per generation, mu (paper: 100)")
-    seed: int = _option(0, "seed of the numpy Generator that draws every sample")
-    initial_step: float = _option(0.3, "initial step size as a fraction of each bound's width")
-    resolution: float = _option(0.2, "cell size (m) of the training grids")
-    workers: int = _option(2, "processes that share a generation's evaluations")
-
-    @classmethod
-    def describe(cls) -> dict[str, str]:
-        return {f.name: f.metadata["description"] for f in fields(cls)}
+    generations: int = option(50, "generations to run (paper: 50)")
+    popsize: int = option(200, "offspring per generation, lambda (paper: 200)")
+    parents: int = option(100, "parents selected per generation, mu (paper: 100)")
+    seed: int = option(0, "seed of the numpy Generator that draws every sample")
+    initial_step: float = option(0.3, "initial step size as a fraction of each bound's width")
+    resolution: float = option(0.2, "cell size (m) of the training grids")
+    workers: int = option(2, "processes that share a generation's evaluations")
 
 
 class GeneratorNormal:
@@ -184,7 +176,7 @@ def result_record(
         "interrupted": interrupted,
         "history": state.history,
         "settings": asdict(options),
-        "settings_described": EvolutionOptions.describe(),
+        "settings_described": describe(EvolutionOptions),
         "upper_layer": asdict(UpperLayerOptions(resolution=options.resolution)),
         "training_set": [env.to_dict() for env in environments],
         "elapsed_s": state.elapsed,

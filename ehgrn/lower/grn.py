@@ -6,29 +6,28 @@ P its internal state; the paper's constants a, m, c, r, b come from its Section 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ehgrn.upper.options import option
 
 
 @dataclass(frozen=True)
 class LowerLayerOptions:
     """Constants of Eqs. 13-17 (paper Section IV) and the two the paper leaves open."""
 
-    a: float = field(default=6.4986, metadata={"description": "gain of z on dG/dt, Eq. 13"})
-    m: float = field(default=4.2417, metadata={"description": "gain of P on dG/dt, Eq. 13"})
-    c: float = field(default=9.9003, metadata={"description": "decay of P, Eq. 14"})
-    r: float = field(default=4.2886, metadata={"description": "gain of f(z) on dP/dt, Eq. 14"})
-    b: float = field(default=3.5392, metadata={"description": "gain of D on dP/dt, Eq. 14"})
-    alpha: float = field(default=2.0, metadata={"description": "slope of f(z), Eq. 17 (1/m)"})
-    attraction_limit: float = field(
-        default=0.12,
-        metadata={"description": "|z| is saturated here (m) so that far slots do not drown D"},
+    a: float = option(6.4986, "gain of z on dG/dt, Eq. 13")
+    m: float = option(4.2417, "gain of P on dG/dt, Eq. 13")
+    c: float = option(9.9003, "decay of P, Eq. 14")
+    r: float = option(4.2886, "gain of f(z) on dP/dt, Eq. 14")
+    b: float = option(3.5392, "gain of D on dP/dt, Eq. 14")
+    alpha: float = option(2.0, "slope of f(z), Eq. 17 (1/m)")
+    attraction_limit: float = option(
+        0.12, "|z| is saturated here (m) so that far slots do not drown D"
     )
-    arrival_speed: float = field(
-        default=0.02, metadata={"description": "commands below this speed (m/s) stop the wheels"}
-    )
+    arrival_speed: float = option(0.02, "commands below this speed (m/s) stop the wheels")
 
 
 def sigmoid_shape(z: NDArray, alpha: float) -> NDArray:

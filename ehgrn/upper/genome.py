@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ehgrn.errors import InputError
+from ehgrn.errors import InputError, read_input
 from ehgrn.upper.motifs import Logic, Regulation
 
 N_THETA = 13
@@ -119,10 +119,7 @@ def genome_from_dict(data: object, source: str = "<parameters>") -> Genome:
 def load_genome(path: str | Path) -> Genome:
     """Read a parameter JSON file; any problem is an ``InputError`` naming file and field."""
     source = str(path)
-    try:
-        text = Path(path).read_text()
-    except OSError as error:
-        raise InputError(source, "params", f"cannot be read ({error.strerror})") from None
+    text = read_input(path, "params")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:

@@ -5,37 +5,39 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 
 
-def _option(default: float | int, description: str):
+def option(default: float | int, description: str):
+    """A dataclass field with its description (read back by ``describe``)."""
     return field(default=default, metadata={"description": description})
+
+
+def describe(options: type) -> dict[str, str]:
+    """Each field of an options dataclass with its description."""
+    return {f.name: f.metadata["description"] for f in fields(options)}
 
 
 @dataclass(frozen=True)
 class UpperLayerOptions:
     """Settings the paper leaves open; defaults and their evidence are in docs/model.md."""
 
-    resolution: float = _option(0.1, "grid cell size of the morphogen field (m)")
-    margin: float = _option(7.0, "grid extent beyond the outermost target or obstacle (m)")
-    protein_sigma: float = _option(1.4, "width of each source's Gaussian protein profile (m)")
-    slope: float = _option(6.0, "slope k of every regulation sigmoid, Eq. 2 (unitless)")
-    candidate_fraction: float = _option(
+    resolution: float = option(0.1, "grid cell size of the morphogen field (m)")
+    margin: float = option(7.0, "grid extent beyond the outermost target or obstacle (m)")
+    protein_sigma: float = option(1.4, "width of each source's Gaussian protein profile (m)")
+    slope: float = option(6.0, "slope k of every regulation sigmoid, Eq. 2 (unitless)")
+    candidate_fraction: float = option(
         0.9, "cells with M >= this fraction of max(M) are candidates"
     )
-    split_ratio: float = _option(0.3, "accept k+1 patterns when k-means cost J(k+1)/J(k) is below")
-    clustering_sample: int = _option(400, "at most this many candidates enter k-means (strided)")
-    angular_bins: int = _option(36, "angular sectors that order a cluster's band into a curve")
-    band_width: float = _option(
+    split_ratio: float = option(0.3, "accept k+1 patterns when k-means cost J(k+1)/J(k) is below")
+    clustering_sample: int = option(400, "at most this many candidates enter k-means (strided)")
+    angular_bins: int = option(36, "angular sectors that order a cluster's band into a curve")
+    band_width: float = option(
         1.5, "radial depth of the band's outer layer averaged per sector (m)"
     )
-    closure_gap_bins: int = _option(
+    closure_gap_bins: int = option(
         1, "a band with no longer run of empty sectors is a closed curve"
     )
-    control_points: int = _option(12, "NURBS control points per curve (fewer for short bands)")
-    degree: int = _option(3, "NURBS degree")
-    curve_samples: int = _option(64, "curve evaluations used to measure arc length")
-
-    @classmethod
-    def describe(cls) -> dict[str, str]:
-        return {f.name: f.metadata["description"] for f in fields(cls)}
+    control_points: int = option(12, "NURBS control points per curve (fewer for short bands)")
+    degree: int = option(3, "NURBS degree")
+    curve_samples: int = option(64, "curve evaluations used to measure arc length")
 
 
 @dataclass(frozen=True)
