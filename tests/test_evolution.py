@@ -142,3 +142,48 @@ def test_evolve_refuses_more_parents_than_offspring(capsys):
 
     assert main(["evolve", "--popsize", "10", "--parents", "20"]) == 2
     assert "--parents" in capsys.readouterr().err
+
+
+def test_ctrl_c_keeps_the_best_genome_and_the_run_resumes(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "evolved.json"
+    checkpoint = tmp_path / "evolved.json.checkpoint"
+    command = [
+        sys.executable,
+        "-m",
+        "ehgrn.cli",
+        "evolve",
+        "--generations",
+        "400",
+        "--popsize",
+        "16",
+        "--parents",
+        "8",
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+    ]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while not checkpoint.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(0.5)
+    process.send_signal(signal.SIGINT)
+    process.communicate(timeout=60)
+    assert process.returncode == 130
+    interrupted = json.loads(out.read_text())
+    assert interrupted["interrupted"] and 1 <= interrupted["generations_run"] < 400
+    load_genome(out)
+    resumed = subprocess.run(
+        [*command[:5], str(interrupted["generations_run"] + 2), *command[6:], "--resume"],
+        capture_output=True,
+        text=True,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    final = json.loads(out.read_text())
+    assert not final["interrupted"]
+    assert final["generations_run"] == interrupted["generations_run"] + 2
+    assert final["fitness"] <= interrupted["fitness"]

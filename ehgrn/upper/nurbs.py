@@ -43,7 +43,10 @@ class PatternCurve:
 
 
 def ordered_band(points: NDArray, centre: NDArray, options: UpperLayerOptions):
-    """Ordered sector means of a band around ``centre`` and whether the band closes."""
+    """Sector means of a band around ``centre`` (m), in order, and whether the band closes.
+
+    An open band's order starts just after its largest run of empty sectors.
+    """
     offsets = points - centre
     angles = np.arctan2(offsets[:, 1], offsets[:, 0])
     radii = np.hypot(offsets[:, 0], offsets[:, 1])
@@ -55,42 +58,20 @@ def ordered_band(points: NDArray, centre: NDArray, options: UpperLayerOptions):
     sums = np.zeros((bins, 2))
     np.add.at(sums, sector[in_layer], points[in_layer])
     counts = np.bincount(sector[in_layer], minlength=bins)
-    filled = counts > 0
-    means = sums[filled] / counts[filled, None]
-    empty_runs = _longest_empty_run(filled)
-    closed = empty_runs <= options.closure_gap_bins
-    if not closed:
-        start = _first_after_largest_gap(filled)
-        order = np.roll(
-            np.flatnonzero(filled), -int(np.searchsorted(np.flatnonzero(filled), start))
-        )
-        means = sums[order] / counts[order, None]
-    return means, closed
+    filled = np.flatnonzero(counts)
+    if len(filled) == 0:
+        return np.zeros((0, 2)), False
+    gap_length, after_gap = _largest_gap(filled, bins)
+    order = np.roll(filled, -after_gap)
+    return sums[order] / counts[order, None], gap_length <= options.closure_gap_bins
 
 
-def _longest_empty_run(filled: NDArray[np.bool_]) -> int:
-    if filled.all():
-        return 0
-    if not filled.any():
-        return len(filled)
-    doubled = np.concatenate([filled, filled])
-    edges = np.flatnonzero(np.diff(np.concatenate([[1], doubled.astype(int), [1]])))
-    runs = edges[1::2] - edges[::2]
-    return int(min(runs.max(), len(filled)))
-
-
-def _first_after_largest_gap(filled: NDArray[np.bool_]) -> int:
-    """Index of the first filled sector after the longest run of empty ones (cyclically)."""
-    bins = len(filled)
-    best_length, best_end, run = -1, 0, 0
-    for index in range(2 * bins):
-        if not filled[index % bins]:
-            run += 1
-        else:
-            if run > best_length:
-                best_length, best_end = run, index % bins
-            run = 0
-    return best_end
+def _largest_gap(filled: NDArray[np.int64], bins: int) -> tuple[int, int]:
+    """Length of the longest cyclic run of empty sectors, and the position in ``filled`` of
+    the first filled sector after it."""
+    gaps = np.diff(np.append(filled, filled[0] + bins)) - 1
+    largest = int(np.argmax(gaps))
+    return int(gaps[largest]), (largest + 1) % len(filled)
 
 
 def fit_curve(ordered: NDArray, closed: bool, options: UpperLayerOptions) -> PatternCurve | None:
