@@ -9,6 +9,7 @@ from collections.abc import Sequence
 
 from ehgrn import __version__
 from ehgrn.errors import InputError, SimulationError
+from ehgrn.observers.overlay import SNAPSHOT_SIZE
 
 
 def _times(text: str) -> list[float]:
@@ -19,6 +20,16 @@ def _times(text: str) -> list[float]:
     if not times or any(t < 0 or t != t for t in times):
         raise argparse.ArgumentTypeError(f"must be non-negative seconds, got {text!r}")
     return times
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be WIDTHxHEIGHT, got {text!r}") from None
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise argparse.ArgumentTypeError(f"must be 16-8192 pixels each way, got {text!r}")
+    return width, height
 
 
 def _pattern(arguments: argparse.Namespace) -> int:
@@ -47,6 +58,7 @@ def _run(arguments: argparse.Namespace) -> int:
         arguments.log,
         arguments.snapshots,
         arguments.snapshot_dir,
+        snapshot_size=arguments.snapshot_size,
         progress=sys.stderr.isatty(),
     )
     keys = (
@@ -65,7 +77,11 @@ def _replay(arguments: argparse.Namespace) -> int:
     from ehgrn.jobs import replay_job
 
     written = replay_job(
-        arguments.log, arguments.snapshots or [], arguments.snapshot_dir, arguments.video
+        arguments.log,
+        arguments.snapshots or [],
+        arguments.snapshot_dir,
+        arguments.video,
+        arguments.snapshot_size,
     )
     for path in written:
         print(path)
@@ -139,12 +155,26 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--log", help="write the MCAP log here (opens in Foxglove)")
     run.add_argument("--snapshots", type=_times, help="sim times (s) of PNG snapshots, e.g. 0,6,12")
     run.add_argument("--snapshot-dir", default=".", help="folder of the snapshots (default .)")
+    run.add_argument(
+        "--snapshot-size",
+        type=_size,
+        default=SNAPSHOT_SIZE,
+        metavar="WxH",
+        help="snapshot resolution in pixels (default {}x{})".format(*SNAPSHOT_SIZE),
+    )
     run.set_defaults(handler=_run)
 
     replay = commands.add_parser("replay", help="render snapshots from a log without simulating")
     replay.add_argument("log", help="MCAP log of a run")
     replay.add_argument("--snapshots", type=_times, help="sim times (s) of PNG snapshots")
     replay.add_argument("--snapshot-dir", default=".", help="folder of the snapshots (default .)")
+    replay.add_argument(
+        "--snapshot-size",
+        type=_size,
+        default=SNAPSHOT_SIZE,
+        metavar="WxH",
+        help="snapshot and video resolution in pixels (default {}x{})".format(*SNAPSHOT_SIZE),
+    )
     replay.add_argument(
         "--video", help="also write every logged state as an MP4 here (needs the 'video' extra)"
     )

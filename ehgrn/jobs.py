@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ehgrn.errors import InputError
 from ehgrn.observers.metrics_observer import MetricsObserver
+from ehgrn.observers.overlay import SNAPSHOT_SIZE
 from ehgrn.outputs import write_json
 from ehgrn.scene import Scene, load_scene
 from ehgrn.upper.genome import resolve_genome
@@ -61,6 +62,7 @@ def run_job(
     snapshot_times: list[float] | None = None,
     snapshot_dir: str | Path | None = None,
     progress: bool = False,
+    snapshot_size: tuple[int, int] = SNAPSHOT_SIZE,
 ) -> dict:
     """Simulate a scene headless; write its log, snapshots and metrics where asked.
 
@@ -94,7 +96,9 @@ def run_job(
             )
         )
     if snapshot_times:
-        simulation.observers.append(SnapshotObserver(snapshot_times, snapshot_dir or "."))
+        simulation.observers.append(
+            SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)
+        )
     previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
     try:
         simulation.run(progress=progress)
@@ -114,11 +118,12 @@ def replay_job(
     snapshot_times: list[float],
     snapshot_dir: str | Path,
     video_path: str | Path | None = None,
+    snapshot_size: tuple[int, int] = SNAPSHOT_SIZE,
 ) -> list[Path]:
     """Render snapshots (and optionally a video) from a log without simulating."""
     from ehgrn.observers.replay import replay
 
-    return replay(log_path, snapshot_times, snapshot_dir, video_path)
+    return replay(log_path, snapshot_times, snapshot_dir, video_path, snapshot_size)
 
 
 def metrics_job(log_path: str | Path, json_path: str | Path | None = None) -> dict:

@@ -75,7 +75,7 @@ def compute_metrics(
     if not samples:
         raise ValueError("no samples to compute metrics from")
     final_start = duration * 0.75
-    final = [s for s in samples if s.time >= final_start - 1e-9]
+    final = [s for s in samples if s.time >= final_start - 1e-9] or [samples[-1]]
     entrapment = [entrapped_fraction(s.positions, s.target_positions, d_min, d_max) for s in final]
     last = samples[-1]
     gaps = largest_gaps(last.positions, last.target_positions, 2 * d_max)

@@ -2,6 +2,8 @@ from pathlib import Path
 
 import pytest
 
+import ehgrn  # noqa: F401  (chooses the GL backend before any test module imports mujoco)
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "scenes"
 

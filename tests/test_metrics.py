@@ -80,3 +80,9 @@ def test_never_converging_gives_null_and_no_obstacles_gives_null_clearance():
 def test_no_samples_is_an_error():
     with pytest.raises(ValueError):
         compute_metrics([], "s", 1.0, 2.0, 4.0, has_obstacles=False)
+
+
+def test_a_run_cut_short_still_gives_finite_metrics():
+    ring = _ring(6, 3.0)
+    metrics = compute_metrics([_sample(0.0, ring)], "s", 30.0, 2.0, 4.0, has_obstacles=False)
+    assert metrics["entrapment_ratio"] == 1.0 and metrics["tracking_error"] == 0.0

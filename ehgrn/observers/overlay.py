@@ -10,6 +10,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+#: Snapshot width and height (pixels) unless asked otherwise.
+SNAPSHOT_SIZE = (960, 720)
+
 
 @dataclass
 class Overlay:

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn.errors import SimulationError
-from ehgrn.observers.overlay import Overlay
+from ehgrn.observers.overlay import SNAPSHOT_SIZE, Overlay
 from ehgrn.outputs import atomic_path
 
 ORGANISING = np.array([0.1, 0.45, 0.9, 1.0], dtype=np.float32)
@@ -43,7 +43,11 @@ class SnapshotRenderer:
     """Renders one model's frames to PNG files."""
 
     def __init__(
-        self, model: mujoco.MjModel, framing_points: NDArray, width: int = 960, height: int = 720
+        self,
+        model: mujoco.MjModel,
+        framing_points: NDArray,
+        width: int = SNAPSHOT_SIZE[0],
+        height: int = SNAPSHOT_SIZE[1],
     ) -> None:
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)

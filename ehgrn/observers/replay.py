@@ -10,7 +10,7 @@ import numpy as np
 
 from ehgrn.errors import InputError
 from ehgrn.observers.log_reader import RunLog, read_log
-from ehgrn.observers.overlay import Overlay
+from ehgrn.observers.overlay import SNAPSHOT_SIZE, Overlay
 from ehgrn.observers.render import SnapshotRenderer, snapshot_name
 from ehgrn.observers.snapshots import framing_points
 from ehgrn.outputs import atomic_path
@@ -18,12 +18,12 @@ from ehgrn.sim.arena import build_arena
 
 
 class Replayer:
-    def __init__(self, log: RunLog) -> None:
+    def __init__(self, log: RunLog, size: tuple[int, int] = SNAPSHOT_SIZE) -> None:
         self.log = log
         self.arena = build_arena(log.scene, log.start_poses)
         self.data = mujoco.MjData(self.arena.model)
         self.renderer = SnapshotRenderer(
-            self.arena.model, framing_points(log.scene, log.start_poses)
+            self.arena.model, framing_points(log.scene, log.start_poses), *size
         )
 
     def __enter__(self) -> Replayer:
@@ -83,8 +83,9 @@ def replay(
     snapshot_times: list[float],
     snapshot_dir: str | Path,
     video_path: str | Path | None = None,
+    size: tuple[int, int] = SNAPSHOT_SIZE,
 ) -> list[Path]:
-    with Replayer(read_log(log_path)) as replayer:
+    with Replayer(read_log(log_path), size) as replayer:
         written = [replayer.snapshot(time, snapshot_dir) for time in snapshot_times]
         if video_path:
             replayer.video(video_path)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ehgrn.observers.overlay import Overlay
+from ehgrn.observers.overlay import SNAPSHOT_SIZE, Overlay
 from ehgrn.observers.render import SnapshotRenderer, snapshot_name
 from ehgrn.samples import Sample
 from ehgrn.upper.pattern import Pattern
@@ -47,7 +47,11 @@ def overlay_from_sample(sample: Sample, curves: list[Pattern] | None) -> Overlay
 
 class SnapshotObserver:
     def __init__(
-        self, times: list[float], directory: str | Path, width: int = 960, height: int = 720
+        self,
+        times: list[float],
+        directory: str | Path,
+        width: int = SNAPSHOT_SIZE[0],
+        height: int = SNAPSHOT_SIZE[1],
     ) -> None:
         self.times = sorted(times)
         self.directory = Path(directory)
