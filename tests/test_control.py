@@ -174,3 +174,22 @@ def test_organisers_give_every_robot_its_own_slot_where_eq20_alone_bunches_them(
         chosen[rule] = len(np.unique(np.round(controller.steering_to, 6), axis=0))
     assert chosen["assignment"] == count
     assert chosen["nearest"] < count
+
+
+def test_a_long_run_keeps_only_the_patterns_robots_hold():
+    scene = parse_scene("""
+name = "drifting"
+duration = 15.0
+[swarm]
+count = 6
+spawn = { center = [0.0, -4.0], radius = 1.0 }
+[[targets]]
+path = [[0.0, 0.0, 0.0], [15.0, 3.0, 0.0]]
+""")
+    simulation = Simulation(scene, preset("paper"))
+    simulation.run()
+    controller = simulation.controller
+    assert controller.regenerations == 30
+    assert 1 <= len(controller.patterns) <= 3
+    assert set(controller.patterns) == set(controller.pattern_targets)
+    assert set(controller.pattern_of[controller.pattern_of >= 0]) <= set(controller.patterns)

@@ -97,8 +97,9 @@ class SwarmController:
         self.assigned_slot = np.zeros(count, dtype=np.int64)
         self.organising = np.zeros(count, dtype=bool)
         self.steering_to = np.full((count, 2), np.nan)
-        self.patterns: list[PatternField] = []
-        self.pattern_targets: list[list[tuple[int, ...]]] = []
+        self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
+        self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
+        self._next_pattern = 0
         self.regenerations = 0
         self._cache: dict[bytes, int] = {}
 
@@ -135,6 +136,16 @@ class SwarmController:
             self.rank[organisers] = (
                 self.regenerations * 1000.0 + targets_known.sum() + obstacles_known.sum()
             )
+        self._forget_unheld()
+
+    def _forget_unheld(self) -> None:
+        """Drop patterns no robot holds any more, so a long run keeps only what is in use."""
+        held = np.concatenate([self.pattern_of, self.assigned_pattern])
+        live = set(np.unique(held[held >= 0]).tolist())
+        for index in [index for index in self.patterns if index not in live]:
+            del self.patterns[index]
+            del self.pattern_targets[index]
+        self._cache = {key: index for key, index in self._cache.items() if index in live}
 
     def _assign(self, members: NDArray[np.int64], index: int, positions: NDArray) -> None:
         """The organisers know every member's position from the component's messages; they
@@ -156,20 +167,16 @@ class SwarmController:
     ) -> int:
         key = np.concatenate([targets.ravel(), [np.nan], obstacles.ravel(), [swarm_size]]).tobytes()
         if key not in self._cache:
-            self.patterns.append(
-                generate_patterns(
-                    targets,
-                    obstacles,
-                    self.genome,
-                    swarm_size,
-                    self.upper_options,
-                    self.requirement,
-                )
+            index = self._next_pattern
+            self._next_pattern += 1
+            field = generate_patterns(
+                targets, obstacles, self.genome, swarm_size, self.upper_options, self.requirement
             )
-            self._cache[key] = len(self.patterns) - 1
-            self.pattern_targets.append(
-                [tuple(target_ids[p.targets].tolist()) for p in self.patterns[-1].patterns]
-            )
+            self.patterns[index] = field
+            self.pattern_targets[index] = [
+                tuple(target_ids[p.targets].tolist()) for p in field.patterns
+            ]
+            self._cache[key] = index
         return self._cache[key]
 
     def held_patterns(self) -> list[Pattern]:
