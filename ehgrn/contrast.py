@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 
+from ehgrn.geometry import pairwise_distances
 from ehgrn.metrics import window_metrics
 from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.scene import Scene
@@ -19,16 +20,12 @@ def passage_window(scene: Scene, reach: float | None = None) -> tuple[float, flo
     requirement = scene.requirement
     reach = reach if reach is not None else requirement.d_obs_min + requirement.d_max / 2
     times = np.linspace(0.0, scene.duration, int(scene.duration * 10) + 1)
+    if not scene.obstacles:
+        return 0.0, scene.duration
     close = [
         t
         for t in times
-        if len(scene.obstacles)
-        and np.min(
-            np.linalg.norm(
-                scene.obstacle_positions(t)[:, None] - scene.target_positions(t)[None], axis=2
-            )
-        )
-        < reach
+        if pairwise_distances(scene.obstacle_positions(t), scene.target_positions(t)).min() < reach
     ]
     return (float(close[0]), float(close[-1])) if close else (0.0, scene.duration)
 

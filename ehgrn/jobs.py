@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from ehgrn.errors import InputError
@@ -55,6 +58,16 @@ def _terminate_as_interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+@contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """Inside the block SIGTERM raises KeyboardInterrupt, so it ends a job like Ctrl-C."""
+    previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def run_job(
     scene_path: str | Path,
     metrics_path: str | Path | None = None,
@@ -69,8 +82,6 @@ def run_job(
     SIGTERM is handled like Ctrl-C: the log is finished and the interruption re-raised. A
     physics blow-up removes the log and writes no metrics.
     """
-    import signal
-
     from ehgrn.errors import SimulationError
     from ehgrn.observers.mcap_log import McapLogger
     from ehgrn.observers.snapshots import SnapshotObserver
@@ -99,15 +110,13 @@ def run_job(
         simulation.observers.append(
             SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)
         )
-    previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
     try:
-        simulation.run(progress=progress)
+        with _sigterm_as_interrupt():
+            simulation.run(progress=progress)
     except SimulationError:
         if log_path:
             Path(log_path).unlink(missing_ok=True)
         raise
-    finally:
-        signal.signal(signal.SIGTERM, previous)
     if metrics_path:
         write_json(metrics_path, metrics.metrics)
     return metrics.metrics
@@ -161,8 +170,6 @@ def evolve_job(
     command: str = "",
 ) -> dict:
     """Evolve the upper layer; Ctrl-C or SIGTERM writes the best so far and re-raises."""
-    import signal
-
     from ehgrn.evolution.cmaes import EvolutionOptions, evolve, load_checkpoint, result_record
 
     for name, value, minimum in (
@@ -181,25 +188,14 @@ def evolve_job(
     checkpoint = checkpoint or f"{out}.checkpoint"
     if resume and not Path(checkpoint).exists():
         raise InputError(str(checkpoint), "--resume", "no checkpoint to resume from")
-    latest = {}
-    previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
     try:
-        state = evolve(
-            options,
-            checkpoint,
-            resume,
-            progress=progress,
-            on_generation=lambda s: latest.update(state=s),
-        )
+        with _sigterm_as_interrupt():
+            state = evolve(options, checkpoint, resume, progress=progress)
     except KeyboardInterrupt:
-        if Path(checkpoint).exists():
-            saved_options, saved = load_checkpoint(checkpoint)
-            write_json(out, result_record(saved, saved_options, command=command, interrupted=True))
+        if Path(checkpoint).exists():  # the last whole generation, not one cut midway
+            saved = load_checkpoint(checkpoint)
+            write_json(out, result_record(saved, saved.options, command=command, interrupted=True))
         raise
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    if resume:
-        options, _ = load_checkpoint(checkpoint)
-    record = result_record(state, options, command=command)
+    record = result_record(state, state.options, command=command)
     write_json(out, record)
     return record

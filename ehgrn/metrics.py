@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.geometry import pairwise_distances
+
 CONVERGENCE_ERROR = 0.5  # m
 
 
@@ -33,7 +35,7 @@ class MetricSample:
 
 def entrapped_fraction(positions: NDArray, targets: NDArray, d_min: float, d_max: float) -> float:
     """Fraction of robots whose nearest target lies within [d_min, d_max] (m)."""
-    nearest = np.min(np.linalg.norm(positions[:, None] - targets[None], axis=2), axis=1)
+    nearest = pairwise_distances(positions, targets).min(axis=1)
     return float(np.mean((nearest >= d_min) & (nearest <= d_max)))
 
 
@@ -74,19 +76,22 @@ def compute_metrics(
     """Every key of the contract's section 3, plus per-target gaps and time in band."""
     if not samples:
         raise ValueError("no samples to compute metrics from")
-    final_start = duration * 0.75
-    final = [s for s in samples if s.time >= final_start - 1e-9] or [samples[-1]]
-    entrapment = [entrapped_fraction(s.positions, s.target_positions, d_min, d_max) for s in final]
+    times = np.array([s.time for s in samples])
+    final = times >= duration * 0.75 - 1e-9
+    if not final.any():
+        final[-1] = True
+    in_band = np.array(
+        [entrapped_fraction(s.positions, s.target_positions, d_min, d_max) for s in samples]
+    )
+    errors = np.array([tracking_error(s) for s in samples])
     last = samples[-1]
     gaps = largest_gaps(last.positions, last.target_positions, 2 * d_max)
-    errors = np.array([tracking_error(s) for s in samples])
-    final_errors = np.array([tracking_error(s) for s in final])
     below = np.isfinite(errors) & (errors < CONVERGENCE_ERROR)
     convergence = None
     if below[-1]:
         never_after = np.flatnonzero(~below)
         first = 0 if len(never_after) == 0 else never_after[-1] + 1
-        convergence = float(samples[first].time)
+        convergence = float(times[first])
     clearances = [
         s.min_clearance_since_last for s in samples if s.min_clearance_since_last is not None
     ]
@@ -94,7 +99,7 @@ def compute_metrics(
         "scene": scene_name,
         "duration": float(duration),
         "robots": int(len(last.positions)),
-        "entrapment_ratio": float(np.mean(entrapment)),
+        "entrapment_ratio": float(np.mean(in_band[final])),
         "max_gap_deg": float(gaps.max()),
         "pattern_count": int(last.pattern_count),
         "min_obstacle_clearance": (
@@ -103,15 +108,11 @@ def compute_metrics(
         "robot_collisions": int(sum(s.new_robot_contacts for s in samples)),
         "max_speed": float(max(s.max_speed_since_last for s in samples)),
         "tracking_error": (
-            float(np.nanmean(final_errors)) if np.isfinite(final_errors).any() else None
+            float(np.nanmean(errors[final])) if np.isfinite(errors[final]).any() else None
         ),
         "convergence_time": convergence,
         "gap_deg_per_target": [float(g) for g in gaps],
-        "time_in_band": float(
-            np.mean(
-                [entrapped_fraction(s.positions, s.target_positions, d_min, d_max) for s in samples]
-            )
-        ),
+        "time_in_band": float(np.mean(in_band)),
         "samples": len(samples),
     }
     if wall_time is not None:
@@ -124,7 +125,7 @@ def intrusion(sample: MetricSample, d_obs_min: float) -> float:
     """Fraction of robots whose centre is nearer than ``d_obs_min`` (m) to an obstacle's."""
     if len(sample.obstacle_positions) == 0:
         return 0.0
-    gaps = np.linalg.norm(sample.positions[:, None] - sample.obstacle_positions[None], axis=2)
+    gaps = pairwise_distances(sample.positions, sample.obstacle_positions)
     return float(np.mean(gaps.min(axis=1) < d_obs_min))
 
 

@@ -47,6 +47,12 @@ class Failure:
     robots: tuple[int, ...]
 
 
+def whole_ratio(fast: float, slow: float) -> int | None:
+    """How many times ``slow`` (Hz) goes into ``fast`` (Hz), or ``None`` if not a whole number."""
+    ratio = fast / slow
+    return int(round(ratio)) if ratio >= 1 and abs(ratio - round(ratio)) <= 1e-9 else None
+
+
 @dataclass(frozen=True)
 class Rates:
     """Loop rates (Hz): physics > control > upper layer, each a whole multiple of the next."""
@@ -55,6 +61,23 @@ class Rates:
     control: float = 20.0
     upper: float = 2.0
     log: float = 10.0
+
+    #: (slower, faster, scene key) of every pair that must divide a whole number of times.
+    PAIRS = (
+        ("control", "physics", "control_hz"),
+        ("upper", "control", "upper_hz"),
+        ("log", "physics", "log_hz"),
+    )
+
+    def steps(self, slow: str, fast: str) -> int:
+        """Steps of the ``fast`` loop per step of the ``slow`` one (dm_control's check)."""
+        count = whole_ratio(getattr(self, fast), getattr(self, slow))
+        if count is None:
+            raise ValueError(
+                f"{slow} rate {getattr(self, slow):g} Hz does not divide "
+                f"{fast} rate {getattr(self, fast):g} Hz"
+            )
+        return count
 
 
 #: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
@@ -352,17 +375,13 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
 
 
 def _check_rates(rates: Rates, source: str) -> None:
-    for slow, fast, key in (
-        (rates.control, rates.physics, "control_hz"),
-        (rates.upper, rates.control, "upper_hz"),
-        (rates.log, rates.physics, "log_hz"),
-    ):
-        ratio = fast / slow
-        if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
+    for slow, fast, key in Rates.PAIRS:
+        if whole_ratio(getattr(rates, fast), getattr(rates, slow)) is None:
             raise InputError(
                 source,
                 f"rates.{key}",
-                f"{slow:g} Hz must divide {fast:g} Hz a whole number of times",
+                f"{getattr(rates, slow):g} Hz must divide {getattr(rates, fast):g} Hz "
+                "a whole number of times",
             )
 
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 import pickle
 import platform
 import time
-from dataclasses import asdict, dataclass, field
+from contextlib import nullcontext
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import cma
@@ -51,6 +52,9 @@ class GeneratorNormal:
 
 @dataclass
 class EvolutionState:
+    """Everything a run needs to go on: its settings, pycma's state and what it found."""
+
+    options: EvolutionOptions
     strategy: cma.CMAEvolutionStrategy
     generation: int = 0
     history: list[dict] = field(default_factory=list)
@@ -83,17 +87,16 @@ def _new_state(options: EvolutionOptions) -> EvolutionState:
             "tolx": 0.0,
         },
     )
-    return EvolutionState(strategy)
+    return EvolutionState(options, strategy)
 
 
-def save_checkpoint(state: EvolutionState, options: EvolutionOptions, path: str | Path) -> None:
+def save_checkpoint(state: EvolutionState, path: str | Path) -> None:
     with atomic_path(path) as temporary:
-        temporary.write_bytes(pickle.dumps({"options": asdict(options), "state": state}))
+        temporary.write_bytes(pickle.dumps(state))
 
 
-def load_checkpoint(path: str | Path) -> tuple[EvolutionOptions, EvolutionState]:
-    data = pickle.loads(Path(path).read_bytes())
-    return EvolutionOptions(**data["options"]), data["state"]
+def load_checkpoint(path: str | Path) -> EvolutionState:
+    return pickle.loads(Path(path).read_bytes())
 
 
 def evolve(
@@ -106,16 +109,17 @@ def evolve(
 ) -> EvolutionState:
     """Run (or resume) CMA-ES. ``on_generation(state)`` is called after each generation."""
     if resume and checkpoint and Path(checkpoint).exists():
-        saved_options, state = load_checkpoint(checkpoint)
-        options = EvolutionOptions(**{**asdict(saved_options), "generations": options.generations})
+        state = load_checkpoint(checkpoint)
+        state.options = replace(state.options, generations=options.generations)
+        options = state.options
     else:
         state = _new_state(options)
     upper = UpperLayerOptions(resolution=options.resolution)
-    bar = None
+    display = nullcontext(None)
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(
+        display = tqdm(
             total=options.generations,
             initial=state.generation,
             desc="evolve",
@@ -123,7 +127,10 @@ def evolve(
             leave=False,
             dynamic_ncols=True,
         )
-    with ParallelObjective(environments, upper, PatternRequirement(), options.workers) as objective:
+    with (
+        ParallelObjective(environments, upper, PatternRequirement(), options.workers) as objective,
+        display as bar,
+    ):
         while state.generation < options.generations:
             started = time.perf_counter()
             candidates = np.array(state.strategy.ask())
@@ -145,14 +152,12 @@ def evolve(
                 }
             )
             if checkpoint:
-                save_checkpoint(state, options, checkpoint)
+                save_checkpoint(state, checkpoint)
             if bar is not None:
                 bar.set_postfix(best=f"{state.best_fitness:.4f}", median=f"{np.median(scores):.4f}")
                 bar.update(1)
             if on_generation is not None:
                 on_generation(state)
-    if bar is not None:
-        bar.close()
     return state
 
 

@@ -17,6 +17,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ehgrn.geometry import pairwise_distances
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.lower.slots import nearest_slots
@@ -42,12 +43,20 @@ class Sensing:
     obstacle_visible: NDArray[np.bool_]  # (N, O) within sensing range
     radio_links: NDArray[np.bool_]  # (N, N) within comm range, both active, no self-links
     robot_distances: NDArray | None = None  # (N, N) m, range-and-bearing sensing of robots
+    obstacle_distances: NDArray | None = None  # (N, O) m, to obstacle centres
 
-    def distances_between_robots(self) -> NDArray:
-        if self.robot_distances is not None:
-            return self.robot_distances
-        offsets = self.positions[:, None] - self.positions[None]
-        return np.hypot(offsets[..., 0], offsets[..., 1])
+    def __post_init__(self) -> None:
+        """Distance tables the filler did not supply are derived once, here."""
+        if self.robot_distances is None:
+            object.__setattr__(
+                self, "robot_distances", pairwise_distances(self.positions, self.positions)
+            )
+        if self.obstacle_distances is None:
+            object.__setattr__(
+                self,
+                "obstacle_distances",
+                pairwise_distances(self.positions, self.obstacle_positions),
+            )
 
 
 @dataclass(frozen=True)
@@ -193,10 +202,10 @@ class SwarmController:
     @property
     def leading_pattern(self) -> PatternField | None:
         """The pattern held by most active robots (for observers)."""
-        held = self.pattern_of[self.pattern_of >= 0]
+        held, counts = np.unique(self.pattern_of[self.pattern_of >= 0], return_counts=True)
         if len(held) == 0:
             return None
-        return self.patterns[int(np.bincount(held).argmax())]
+        return self.patterns[int(held[np.argmax(counts)])]
 
     # Lower layer -------------------------------------------------------------------------
     def control_step(self, sensing: Sensing) -> tuple[NDArray, NDArray]:
@@ -240,27 +249,23 @@ class SwarmController:
 
     def _assign_slots(self, sensing: Sensing) -> None:
         """Each robot steers to the slot its pattern's message assigns it; a robot the message
-        has no slot for takes its nearest slot (Eq. 20)."""
+        has no slot for (or every robot, under ``slot_rule = "nearest"``) takes its nearest
+        slot (Eq. 20)."""
         self.steering_to[:] = np.nan
         holding = (self.pattern_of >= 0) & sensing.active
         assigned = holding & (self.assigned_pattern == self.pattern_of)
-        if self.settings.slot_rule == "assignment" and assigned.any():
-            held = self.pattern_of[assigned]
-            if np.all(assigned == holding) and np.all(held == held[0]):
-                slots = self.patterns[held[0]].slots
-                self.steering_to[assigned] = slots[self.assigned_slot[assigned]]
-                self._follow_organisers(sensing)
-                return
-            for index in np.unique(held):
-                robots = np.flatnonzero(assigned & (self.pattern_of == index))
-                self.steering_to[robots] = self.patterns[index].slots[self.assigned_slot[robots]]
-        else:
+        if self.settings.slot_rule != "assignment":
             assigned[:] = False
-        for index in np.unique(self.pattern_of[holding & ~assigned]):
+        for index in np.unique(self.pattern_of[holding]):
             slots = self.patterns[index].slots
-            robots = np.flatnonzero(holding & ~assigned & (self.pattern_of == index))
-            if len(slots):
-                self.steering_to[robots] = slots[nearest_slots(sensing.positions[robots], slots)]
+            if len(slots) == 0:
+                continue
+            group = holding & (self.pattern_of == index)
+            given = group & assigned
+            self.steering_to[given] = slots[self.assigned_slot[given]]
+            left = group & ~assigned
+            if left.any():
+                self.steering_to[left] = slots[nearest_slots(sensing.positions[left], slots)]
         self._follow_organisers(sensing)
 
     def _follow_organisers(self, sensing: Sensing) -> None:
@@ -276,14 +281,11 @@ class SwarmController:
         """D of Eqs. 15-16 over robots and obstacles within r_n (obstacles by their surface)."""
         reach = self.settings.neighbourhood_radius
         positions = sensing.positions
-        robot_gaps = sensing.distances_between_robots()
+        robot_gaps = sensing.robot_distances
         talking = sensing.radio_links & (robot_gaps < reach)
         stopped = (~sensing.active)[None, :] & (robot_gaps < reach)
         np.fill_diagonal(stopped, False)
-        obstacle_gaps = (
-            np.linalg.norm(positions[:, None] - sensing.obstacle_positions[None], axis=2)
-            - sensing.obstacle_radii[None]
-        )
+        obstacle_gaps = sensing.obstacle_distances - sensing.obstacle_radii[None]
         near_obstacle = sensing.obstacle_visible & (obstacle_gaps < reach)
         sources = np.vstack([positions, sensing.obstacle_positions])
         mask = np.hstack([talking | stopped, near_obstacle])

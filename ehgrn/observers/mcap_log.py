@@ -28,6 +28,7 @@ from mcap.writer import CompressionType, Writer
 
 from ehgrn import __version__
 from ehgrn.samples import Sample
+from ehgrn.sim.arena import BODY_HEIGHT, BODY_RADIUS
 
 _NUMPY = orjson.OPT_SERIALIZE_NUMPY
 CHUNK_SIZE = 256 * 1024  # bytes: a chunk closes every second or so of wall time
@@ -162,7 +163,6 @@ class McapLogger:
         )
         self._last_flush = time.monotonic()
         self._finished = False
-        self.messages = 0
 
     def _channel(self, topic: str, name: str, schema: dict) -> int:
         schema_id = self._writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
@@ -179,11 +179,10 @@ class McapLogger:
         self._writer.add_message(
             self._channels[topic], stamp, orjson.dumps(message, option=_NUMPY), stamp
         )
-        self.messages += 1
 
     # Observer ----------------------------------------------------------------------------
     def start(self, simulation) -> None:
-        self._robot_radius = 0.037
+        """Everything the log needs from the run is given to the constructor."""
 
     def sample(self, sample: Sample) -> None:
         stamp = _stamp(sample.time)
@@ -225,8 +224,8 @@ class McapLogger:
         stamp = _stamp(sample.time)
         robots = [
             {
-                "pose": {"position": _point(x, y, 0.025), "orientation": _yaw(h)},
-                "size": _point(0.074, 0.074, 0.05),
+                "pose": {"position": _point(x, y, BODY_HEIGHT / 2), "orientation": _yaw(h)},
+                "size": _point(2 * BODY_RADIUS, 2 * BODY_RADIUS, BODY_HEIGHT),
                 "bottom_scale": 1.0,
                 "top_scale": 1.0,
                 "color": (

@@ -47,7 +47,7 @@ class Replayer:
         mujoco.mj_forward(arena.model, data)
 
     def snapshot(self, time: float, directory: str | Path) -> Path:
-        overlay, _ = self.log.overlay_at(time)
+        overlay = self.log.overlay_at(time)
         self.pose(overlay)
         path = Path(directory) / snapshot_name(time)
         self.renderer.save(self.data, overlay, path)
@@ -68,8 +68,7 @@ class Replayer:
                 temporary, format="FFMPEG", fps=rate, codec="libx264", macro_block_size=8
             )
             try:
-                for state in self.log.states:
-                    overlay, _ = self.log.overlay_at(state["time"])
+                for overlay in self.log.overlays():
                     self.pose(overlay)
                     writer.append_data(self.renderer.render(self.data, overlay))
                     frames += 1

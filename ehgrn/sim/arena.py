@@ -21,6 +21,7 @@ ROBOT_FILE = MODELS / "epuck.xml"
 WHEEL_RADIUS = 0.0205  # m
 AXLE_LENGTH = 0.053  # m, wheel separation
 BODY_RADIUS = 0.037  # m
+BODY_HEIGHT = 0.05  # m
 TARGET_RADIUS = 0.15  # m, drawn only
 OBSTACLE_HEIGHT = 0.3  # m
 

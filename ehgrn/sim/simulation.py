@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn.errors import SimulationError
+from ehgrn.geometry import pairwise_distances
 from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
 from ehgrn.lower.grn import LowerLayerOptions
 from ehgrn.samples import Sample
@@ -53,21 +54,8 @@ def _quantise(values: NDArray) -> NDArray:
     return np.round(values, SAMPLE_DECIMALS)
 
 
-def _distances(first: NDArray, second: NDArray) -> NDArray:
-    """Pairwise distances (m) between points (A, 2) and (B, 2)."""
-    return np.hypot(first[:, None, 0] - second[None, :, 0], first[:, None, 1] - second[None, :, 1])
-
-
-def whole_ratio(fast: float, slow: float, what: str) -> int:
-    ratio = fast / slow
-    if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
-        raise ValueError(f"{what}: {fast:g} Hz is not a whole multiple of {slow:g} Hz")
-    return int(round(ratio))
-
-
 @dataclass
 class RunSummary:
-    samples: int
     wall_time: float  # s, the simulation loop alone
     sim_time: float  # s
 
@@ -91,9 +79,9 @@ class Simulation:
         self.model = self.arena.model
         self.data = mujoco.MjData(self.model)
         rates = scene.rates
-        self.physics_per_control = whole_ratio(rates.physics, rates.control, "control rate")
-        self.controls_per_upper = whole_ratio(rates.control, rates.upper, "upper-layer rate")
-        self.physics_per_log = whole_ratio(rates.physics, rates.log, "log rate")
+        self.physics_per_control = rates.steps("control", "physics")
+        self.controls_per_upper = rates.steps("upper", "control")
+        self.controls_per_log = max(1, rates.steps("log", "physics") // self.physics_per_control)
         self.control_period = 1.0 / rates.control
         self.controller = SwarmController(
             scene.robot_count,
@@ -120,8 +108,6 @@ class Simulation:
         self._failure_times = [(f.time, np.array(f.robots)) for f in scene.failures]
         self._shell_to_robot = np.full(self.model.ngeom, -1, dtype=np.int64)
         self._shell_to_robot[self.arena.robot_shell_geoms] = np.arange(scene.robot_count)
-        self._obstacle_geom = np.zeros(self.model.ngeom, dtype=bool)
-        self._obstacle_geom[self.arena.obstacle_geoms] = True
         self.reset()
 
     # State -------------------------------------------------------------------------------
@@ -169,9 +155,9 @@ class Simulation:
         positions, headings = self.poses()
         targets = scene.target_positions(now)
         obstacles = scene.obstacle_positions(now)
-        to_targets = _distances(positions, targets)
-        to_obstacles = _distances(positions, obstacles)
-        gaps = _distances(positions, positions)
+        to_targets = pairwise_distances(positions, targets)
+        to_obstacles = pairwise_distances(positions, obstacles)
+        gaps = pairwise_distances(positions, positions)
         links = (gaps <= scene.comm_range) & self.active[:, None] & self.active[None, :]
         np.fill_diagonal(links, False)
         return Sensing(
@@ -186,6 +172,7 @@ class Simulation:
             obstacle_visible=to_obstacles - scene.obstacle_radii[None] <= scene.sensing_range,
             radio_links=links,
             robot_distances=gaps,
+            obstacle_distances=to_obstacles,
         )
 
     # Loop --------------------------------------------------------------------------------
@@ -207,7 +194,7 @@ class Simulation:
         self._move_mocap(self.time + self.control_period / 2)
         mujoco.mj_step(self.model, self.data, self.physics_per_control)
         self._check_physics()
-        self._observe_contacts()
+        self._observe_window()
 
     def _check_physics(self) -> None:
         bad = sum(self.data.warning[kind].number for kind in _INSTABILITY_WARNINGS)
@@ -216,9 +203,11 @@ class Simulation:
                 f"{self.scene.source}: physics diverged at t = {self.time:.3f} s "
                 "(NaN or MuJoCo instability warning); no result was written"
             )
-        self._window_max_speed = max(self._window_max_speed, float(self.planar_speeds().max()))
 
-    def _observe_contacts(self) -> None:
+    def _observe_window(self) -> None:
+        """What a sample instant could miss, kept since the last sample: new robot contacts,
+        the fastest robot, the closest approach to an obstacle."""
+        self._window_max_speed = max(self._window_max_speed, float(self.planar_speeds().max()))
         contacts = self.data.contact[: self.data.ncon]
         first = self._shell_to_robot[contacts.geom1]
         second = self._shell_to_robot[contacts.geom2]
@@ -233,7 +222,7 @@ class Simulation:
             positions, _ = self.poses()
             obstacles = self.scene.obstacle_positions(self.time)
             clearance = (
-                np.linalg.norm(positions[:, None] - obstacles[None], axis=2)
+                pairwise_distances(positions, obstacles)
                 - self.scene.obstacle_radii[None]
                 - BODY_RADIUS
             )
@@ -274,20 +263,16 @@ class Simulation:
     def run(self, progress: bool = False) -> RunSummary:
         """Simulate the whole scene. Observers always get ``finish``, even on errors."""
         controls = int(round(self.scene.duration * self.scene.rates.control))
-        controls_per_log = max(1, self.physics_per_log // self.physics_per_control)
         bar = _progress(controls, self.scene.name) if progress else None
-        samples = 0
         for observer in self.observers:
             observer.start(self)
         started = time.perf_counter()
         try:
             self._publish()
-            samples += 1
             for index in range(controls):
                 self.control_step(index)
-                if (index + 1) % controls_per_log == 0:
+                if (index + 1) % self.controls_per_log == 0:
                     self._publish()
-                    samples += 1
                 if bar is not None:
                     bar.update(1)
         finally:
@@ -297,7 +282,7 @@ class Simulation:
                 bar.close()
             for observer in self.observers:
                 observer.finish(self)
-        return RunSummary(samples=samples, wall_time=wall, sim_time=self.time)
+        return RunSummary(wall_time=wall, sim_time=self.time)
 
     def _publish(self) -> None:
         if not self.observers:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.geometry import pairwise_distances
 from ehgrn.upper.motifs import sigmoid
 from ehgrn.upper.options import PatternRequirement
 
@@ -24,7 +25,7 @@ def point_costs(
     averaged over obstacles (zeros without obstacles). ``points`` is (C, 2), all in m."""
     targets = np.asarray(targets, dtype=float).reshape(-1, 2)
     obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 2)
-    to_targets = np.linalg.norm(points[:, None, :] - targets[None], axis=2)
+    to_targets = pairwise_distances(points, targets)
     in_band = (to_targets >= requirement.d_min) & (to_targets <= requirement.d_max)
     target_term = (
         sigmoid(to_targets, requirement.d_max, requirement.k1)
@@ -33,7 +34,7 @@ def point_costs(
     ).mean(axis=1)
     if len(obstacles) == 0:
         return target_term, np.zeros(len(points))
-    to_obstacles = np.linalg.norm(points[:, None, :] - obstacles[None], axis=2)
+    to_obstacles = pairwise_distances(points, obstacles)
     obstacle_term = sigmoid(requirement.d_obs_min, to_obstacles, requirement.k3).mean(axis=1)
     return target_term, obstacle_term
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.geometry import pairwise_distances
 from ehgrn.upper.candidates import candidate_mask
 from ehgrn.upper.clustering import band_components, cluster_candidates
 from ehgrn.upper.fitness import fitness
@@ -163,9 +164,7 @@ def _fit_patterns(
         return []
     cluster_count = int(labels.max()) + 1
     centroids = np.array([points[labels == k].mean(axis=0) for k in range(cluster_count)])
-    nearest_cluster = np.argmin(
-        np.linalg.norm(targets[:, None, :] - centroids[None], axis=2), axis=1
-    )
+    nearest_cluster = np.argmin(pairwise_distances(targets, centroids), axis=1)
     curves, owned = [], []
     for k in range(cluster_count):
         enclosed = np.flatnonzero(nearest_cluster == k)

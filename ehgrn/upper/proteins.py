@@ -11,6 +11,7 @@ the regulation thresholds live.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,11 +43,18 @@ class Grid:
         return (self.ny, self.nx)
 
     def cell_centres(self) -> FloatArray:
-        """All cell centres, (ny * nx, 2), row-major over ``shape``."""
+        """All cell centres, (ny * nx, 2), row-major over ``shape``; built once per grid and
+        shared read-only."""
+        return self._cell_centres
+
+    @cached_property
+    def _cell_centres(self) -> FloatArray:
         xs = self.x0 + self.resolution * np.arange(self.nx)
         ys = self.y0 + self.resolution * np.arange(self.ny)
         grid_x, grid_y = np.meshgrid(xs, ys)
-        return np.column_stack([grid_x.ravel(), grid_y.ravel()])
+        centres = np.column_stack([grid_x.ravel(), grid_y.ravel()])
+        centres.flags.writeable = False
+        return centres
 
     def contains(self, points: NDArray) -> NDArray[np.bool_]:
         points = np.asarray(points, dtype=float).reshape(-1, 2)
