@@ -51,6 +51,7 @@ def _pattern(arguments: argparse.Namespace) -> int:
 
 def _run(arguments: argparse.Namespace) -> int:
     from ehgrn.jobs import run_job
+    from ehgrn.overrides import parse_assignment
 
     metrics = run_job(
         arguments.scene,
@@ -60,6 +61,7 @@ def _run(arguments: argparse.Namespace) -> int:
         arguments.snapshot_dir,
         snapshot_size=arguments.snapshot_size,
         progress=sys.stderr.isatty(),
+        overrides=dict(parse_assignment(item) for item in arguments.set),
     )
     keys = (
         "entrapment_ratio",
@@ -162,6 +164,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="WxH",
         help="snapshot resolution in pixels (default {}x{})".format(*SNAPSHOT_SIZE),
     )
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override a dotted scene field, e.g. swarm.count=40 (TOML value; repeatable)",
+    )
     run.set_defaults(handler=_run)
 
     replay = commands.add_parser("replay", help="render snapshots from a log without simulating")
@@ -200,7 +209,71 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("scene", help="scene file (TOML)")
     export.add_argument("-o", "--output", required=True, help="MJCF file to write")
     export.set_defaults(handler=_export)
+    _add_sweep_commands(commands)
     return parser
+
+
+# Sweeps (contract sections 6 and 9) ------------------------------------------------------
+def _sweep(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import sweep_job
+
+    summary = sweep_job(
+        arguments.sweep,
+        arguments.out,
+        arguments.workers,
+        arguments.ray,
+        arguments.resume,
+        arguments.run_timeout,
+        arguments.logs,
+        progress=sys.stderr.isatty(),
+    )
+    keys = ("runs", "succeeded", "failed", "success_rate")
+    print(json.dumps({key: summary[key] for key in keys}))
+    return 0
+
+
+def _sweep_report(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import sweep_report_job
+
+    plot = arguments.plot
+    if plot == "":
+        plot = f"{arguments.directory}/report.png"
+    print(sweep_report_job(arguments.directory, arguments.by, plot))
+    return 0
+
+
+def _add_sweep_commands(commands) -> None:
+    sweep = commands.add_parser("sweep", help="run every scene x grid x seed combination")
+    sweep.add_argument("sweep", help="sweep file (TOML)")
+    sweep.add_argument("--out", required=True, help="results folder")
+    sweep.add_argument("--workers", type=int, help="local processes (default: the CPU count)")
+    sweep.add_argument(
+        "--ray",
+        nargs="?",
+        const="",
+        metavar="ADDRESS",
+        help="run on Ray: no address starts a local instance, ADDRESS joins a cluster",
+    )
+    sweep.add_argument("--resume", action="store_true", help="run only the rows still missing")
+    sweep.add_argument(
+        "--run-timeout", type=float, metavar="S", help="a run longer than S s becomes an error row"
+    )
+    sweep.add_argument(
+        "--logs", action="store_true", help="keep each run's log as DIR/logs/RUN.mcap"
+    )
+    sweep.set_defaults(handler=_sweep)
+
+    report = commands.add_parser("sweep-report", help="a sweep's results table, grouped")
+    report.add_argument("directory", help="the sweep's --out folder")
+    report.add_argument("--by", help="group by this column (a grid field, scene or seed)")
+    report.add_argument(
+        "--plot",
+        nargs="?",
+        const="",
+        metavar="FILE",
+        help="also draw success rate and metrics against --by (default FILE: DIR/report.png)",
+    )
+    report.set_defaults(handler=_sweep_report)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import signal
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -18,7 +18,11 @@ from ehgrn.upper.pattern import PatternField, generate_patterns
 
 def scene_pattern(scene: Scene, time: float = 0.0, params: str | None = None) -> PatternField:
     """The upper layer alone on the scene's targets and obstacles at ``time`` (s)."""
-    genome = resolve_genome(params or scene.params, scene.source)
+    genome = (
+        resolve_genome(params, "command line", "--params")
+        if params
+        else resolve_genome(scene.params, scene.source)
+    )
     obstacles = scene.obstacle_positions(time)
     return generate_patterns(
         scene.target_positions(time),
@@ -76,11 +80,13 @@ def run_job(
     snapshot_dir: str | Path | None = None,
     progress: bool = False,
     snapshot_size: tuple[int, int] = SNAPSHOT_SIZE,
+    overrides: Mapping[str, object] | None = None,
 ) -> dict:
     """Simulate a scene headless; write its log, snapshots and metrics where asked.
 
-    SIGTERM is handled like Ctrl-C: the log is finished and the interruption re-raised. A
-    physics blow-up removes the log and writes no metrics.
+    ``overrides`` set dotted scene fields first (``--set``; a file value is taken from the
+    current folder). SIGTERM is handled like Ctrl-C: the log is finished and the interruption
+    re-raised. A physics blow-up removes the log and writes no metrics.
     """
     from ehgrn.errors import SimulationError
     from ehgrn.observers.mcap_log import McapLogger
@@ -88,6 +94,11 @@ def run_job(
     from ehgrn.sim.simulation import Simulation
 
     scene = load_scene(scene_path)
+    if overrides:
+        from ehgrn.overrides import overridden_scene, resolve_path_values
+
+        values = resolve_path_values(overrides, Path.cwd())
+        scene = overridden_scene(scene.text, values, str(scene_path))
     genome = resolve_genome(scene.params, scene.source)
     if snapshot_times and any(t > scene.duration for t in snapshot_times):
         raise InputError(
@@ -199,3 +210,35 @@ def evolve_job(
     record = result_record(state, state.options, command=command)
     write_json(out, record)
     return record
+
+
+# Sweeps (contract section 6) -------------------------------------------------------------
+def sweep_job(
+    sweep_path: str | Path,
+    out: str | Path,
+    workers: int | None = None,
+    ray: str | None = None,
+    resume: bool = False,
+    run_timeout: float | None = None,
+    logs: bool = False,
+    progress: bool = False,
+) -> dict:
+    """Run a sweep into ``out``; returns its summary. SIGTERM ends it like Ctrl-C."""
+    from ehgrn.sweep.driver import run_sweep
+    from ehgrn.sweep.results import summary
+
+    with _sigterm_as_interrupt():
+        results = run_sweep(sweep_path, out, workers, ray, resume, run_timeout, logs, progress)
+    return summary(results.rows)
+
+
+def sweep_report_job(
+    directory: str | Path, by: str | None = None, plot: str | Path | None = None
+) -> str:
+    """The grouped results table of a sweep (Markdown); with ``plot`` also a figure."""
+    from ehgrn.sweep.report import format_report, load_report, plot_report
+
+    table = load_report(directory, by)
+    if plot:
+        plot_report(table, by, plot)
+    return format_report(table, by)

@@ -9,6 +9,7 @@ missing=()
 dpkg -s libosmesa6 >/dev/null 2>&1 || missing+=(libosmesa6)
 command -v node >/dev/null 2>&1 || missing+=(nodejs)
 command -v npm >/dev/null 2>&1 || missing+=(npm)
+command -v ip >/dev/null 2>&1 || missing+=(iproute2)  # the two-node Ray test's network namespace
 if [ ${#missing[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then
     apt-get update -qq

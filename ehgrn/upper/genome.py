@@ -146,10 +146,13 @@ def preset(name: str) -> Genome:
 
 
 def resolve_genome(spec: str, source: str = "<scene>", field: str = "params") -> Genome:
-    """A preset name or a path to a parameter file."""
+    """A preset name or a path to a parameter file; a relative path is taken from the folder
+    of ``source`` when that is a file (a scene's params sit beside it)."""
     if spec in PRESETS:
         return preset(spec)
     path = Path(spec)
+    if not path.is_absolute() and Path(source).is_file():
+        path = Path(source).parent / path
     if not path.is_file():
         raise InputError(
             source, field, f"is neither a preset ({', '.join(PRESETS)}) nor a file: {spec}"

@@ -1,0 +1,110 @@
+"""One run of a sweep, as every executor runs it: scene text in, one results row out.
+
+A run that fails (physics blow-up, time-out, any exception) becomes a row with its one-line
+``error``; the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from ehgrn.sweep.spec import RunSpec
+
+#: Collisions allowed per 20 robots, and the speed margin over the cap (contract section 6).
+COLLISIONS_PER_20 = 3
+SPEED_MARGIN = 1.025
+MIN_ENTRAPMENT = 0.85
+MAX_GAP_DEG = 90.0
+
+
+class RunTimeout(Exception):
+    """The run took longer than ``--run-timeout``."""
+
+
+def succeeded(metrics: dict, max_speed: float) -> bool:
+    """Contract section 6's rule. A missing ``complete`` counts as true and a missing
+    ``obstacle_contacts`` as 0 (older metrics have neither)."""
+    clearance = metrics.get("min_obstacle_clearance")
+    return bool(
+        metrics.get("complete", True)
+        and metrics["entrapment_ratio"] >= MIN_ENTRAPMENT
+        and metrics["max_gap_deg"] <= MAX_GAP_DEG
+        and (metrics.get("obstacle_contacts") or 0) == 0
+        and (clearance is None or clearance > 0)
+        and metrics["robot_collisions"] <= COLLISIONS_PER_20 * metrics["robots"] / 20
+        and metrics["max_speed"] <= SPEED_MARGIN * max_speed
+    )
+
+
+@contextmanager
+def _deadline(seconds: float | None) -> Iterator[None]:
+    """Raise ``RunTimeout`` after ``seconds`` of wall time (main thread only)."""
+    if not seconds or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def expire(signum, frame):
+        raise RunTimeout(f"run timed out after {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _one_line(error: BaseException) -> str:
+    text = " ".join(str(error).split()) or type(error).__name__
+    return text if isinstance(error, RunTimeout) else f"{type(error).__name__}: {text}"
+
+
+def simulate(spec: RunSpec, log_path: str | Path | None = None) -> dict:
+    """The metrics of one run; with ``log_path`` its MCAP log is written there."""
+    from ehgrn.observers.mcap_log import McapLogger
+    from ehgrn.observers.metrics_observer import MetricsObserver
+    from ehgrn.scene import parse_scene
+    from ehgrn.sim.simulation import Simulation
+    from ehgrn.upper.genome import genome_from_dict
+
+    scene = parse_scene(spec.scene_text, spec.source)
+    genome = genome_from_dict(spec.genome, spec.source)
+    metrics = MetricsObserver()
+    simulation = Simulation(scene, genome, observers=[metrics])
+    if log_path:
+        simulation.observers.append(
+            McapLogger(
+                log_path,
+                scene.text,
+                scene.source,
+                genome.to_dict(),
+                simulation.start_poses,
+                scene.seed,
+            )
+        )
+    simulation.run()
+    return metrics.metrics
+
+
+def run_one(spec: RunSpec, log_path: str | None = None, timeout: float | None = None) -> dict:
+    """The results row of one run (never raises for a failed run)."""
+    row: dict = {"run": spec.run, "scene": spec.scene, "seed": spec.seed, **spec.grid}
+    row.update(success=False, error=None)
+    try:
+        with _deadline(timeout):
+            metrics = simulate(spec, log_path)
+        metrics = dict(metrics)
+        metrics["scene_name"] = metrics.pop("scene", None)
+        row.update(metrics)
+        row["success"] = succeeded(metrics, spec.max_speed)
+    except Exception as error:  # every failure is recorded in its row
+        row["error"] = _one_line(error)
+        if log_path:
+            Path(log_path).unlink(missing_ok=True)
+    row["scene_text"] = spec.scene_text
+    return row
