@@ -18,6 +18,7 @@ from ehgrn.errors import InputError
 from ehgrn.scene import Scene, parse_scene
 from ehgrn.upper.genome import PRESETS
 
+PARAMS_FIELD = "pattern.params"
 _SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_-]*)(?:\[(\d+)\])?$")
 
 
@@ -76,11 +77,15 @@ def apply_overrides(text: str, overrides: Mapping[str, object], source: str = "<
 
 
 def resolve_path_values(overrides: Mapping[str, object], base: Path) -> dict[str, object]:
-    """Overrides with each string value that names an existing file under ``base`` (a
-    parameter JSON) made absolute; presets and other values stay as they are."""
+    """Overrides with each file path value (``pattern.params`` other than a preset, or any
+    string that names an existing file under ``base``) made absolute from ``base``."""
     resolved = {}
     for path, value in overrides.items():
-        if isinstance(value, str) and value not in PRESETS and (base / value).is_file():
+        if (
+            isinstance(value, str)
+            and value not in PRESETS
+            and (path == PARAMS_FIELD or (base / value).is_file())
+        ):
             value = str((base / value).resolve())
         resolved[path] = value
     return resolved
@@ -93,7 +98,7 @@ def resolve_params_path(text: str, folder: Path) -> str:
     params = pattern.get("params") if isinstance(pattern, dict) else None
     if not isinstance(params, str) or params in PRESETS or Path(params).is_absolute():
         return text
-    return apply_overrides(text, {"pattern.params": str((folder / params).resolve())})
+    return apply_overrides(text, {PARAMS_FIELD: str((folder / params).resolve())})
 
 
 def overridden_scene(

@@ -30,6 +30,10 @@ def wilson_interval(successes: int, runs: int, z: float = Z_95) -> tuple[float, 
     """Wilson score interval of a binomial proportion (Wilson 1927)."""
     if runs == 0:
         return 0.0, 1.0
+    if successes == 0:  # the closed form is exact at the ends; spare it the rounding
+        return 0.0, z * z / (runs + z * z)
+    if successes == runs:
+        return runs / (runs + z * z), 1.0
     rate = successes / runs
     denominator = 1 + z * z / runs
     centre = (rate + z * z / (2 * runs)) / denominator
@@ -124,8 +128,8 @@ def plot_report(table: dict[str, dict], by: str | None, path: str | Path) -> Non
     positions = range(len(keys))
     rates = [table[k]["success_rate"] for k in keys]
     errors = [
-        [rate - table[k]["interval"][0] for k, rate in zip(keys, rates, strict=True)],
-        [table[k]["interval"][1] - rate for k, rate in zip(keys, rates, strict=True)],
+        [max(0.0, rate - table[k]["interval"][0]) for k, rate in zip(keys, rates, strict=True)],
+        [max(0.0, table[k]["interval"][1] - rate) for k, rate in zip(keys, rates, strict=True)],
     ]
     axes[0].errorbar(positions, rates, yerr=errors, fmt="o", capsize=4)
     axes[0].set_ylim(-0.05, 1.05)

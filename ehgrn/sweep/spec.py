@@ -16,7 +16,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ehgrn.errors import InputError, read_input
-from ehgrn.overrides import apply_overrides, resolve_params_path, resolve_path_values
+from ehgrn.overrides import (
+    PARAMS_FIELD,
+    apply_overrides,
+    resolve_params_path,
+    resolve_path_values,
+)
 from ehgrn.scene import parse_scene
 from ehgrn.upper.genome import resolve_genome
 
@@ -134,7 +139,7 @@ def load_sweep(path: str | Path) -> Sweep:
                     variant = apply_overrides(base_text, overrides, scene_path)
                     variant = resolve_params_path(variant, file.parent)
                     scene = parse_scene(variant, scene_path)
-                    genome = resolve_genome(scene.params, scene_path).to_dict()
+                    genome = resolve_genome(scene.params, scene_path, PARAMS_FIELD).to_dict()
                 except InputError as error:
                     raise _grid_error(error, fields, source, scene_path) from None
                 runs.append(

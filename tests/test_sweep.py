@@ -1,0 +1,321 @@
+"""ehgrn sweep (contract section 6): expansion, validation, executors, results, resume."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from ehgrn.sweep.driver import LOCAL_RAY, run_sweep
+from ehgrn.sweep.report import wilson_interval
+from ehgrn.sweep.results import SCHEMA_VERSION, read_metadata, read_rows
+from ehgrn.sweep.spec import load_sweep
+from ehgrn.sweep.worker import succeeded
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Metrics that measure the machine, not the run.
+TIMING = {"wall_time", "real_time_factor"}
+
+TINY_SCENE = """
+name = "tiny-{index}"
+duration = {duration}
+seed = {index}
+[swarm]
+count = {count}
+spawn = {{ center = [0.0, -5.0], radius = 1.5 }}
+[[targets]]
+position = [0.0, 0.0]
+"""
+
+SWEEP = """
+name = "twelve"
+scenes = ["scenes/tiny*.toml"]
+seeds = [0, 1]
+[grid]
+"pattern.params" = ["default", "paper"]
+"""
+
+
+def write_tiny_sweep(folder: Path, seeds=(0, 1), duration: float = 2.0) -> Path:
+    """Three tiny scenes (4, 5, 6 robots) and a sweep of them x seeds x two parameter sets."""
+    (folder / "scenes").mkdir(parents=True, exist_ok=True)
+    for index in range(3):
+        text = TINY_SCENE.format(index=index, count=4 + index, duration=duration)
+        (folder / "scenes" / f"tiny{index}.toml").write_text(text)
+    sweep = folder / "sweep.toml"
+    sweep.write_text(SWEEP.replace("seeds = [0, 1]", f"seeds = {list(seeds)}"))
+    return sweep
+
+
+def ehgrn(*arguments, **options) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "ehgrn.cli", *map(str, arguments)],
+        capture_output=True,
+        text=True,
+        **options,
+    )
+
+
+def comparable(row: dict) -> dict:
+    return {key: value for key, value in row.items() if key not in TIMING}
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("sweep")
+    sweep = write_tiny_sweep(folder)
+    result = ehgrn("sweep", sweep, "--out", folder / "out", "--workers", "2")
+    assert result.returncode == 0, result.stderr
+    return sweep, folder / "out"
+
+
+def test_local_sweep_writes_one_row_per_run_with_the_contract_columns(local_sweep):
+    sweep, out = local_sweep
+    table = pq.read_table(out / "results.parquet")
+    rows = table.to_pylist()
+    assert len(rows) == 12 and len({row["run"] for row in rows}) == 12
+    for column in ("run", "scene", "seed", "pattern.params", "success", "error", "scene_text"):
+        assert column in table.column_names
+    for key in ("entrapment_ratio", "max_gap_deg", "robot_collisions", "max_speed", "robots"):
+        assert key in table.column_names
+    assert {row["scene"] for row in rows} == {f"scenes/tiny{i}.toml" for i in range(3)}
+    assert {(row["seed"], row["pattern.params"]) for row in rows} == {
+        (seed, params) for seed in (0, 1) for params in ("default", "paper")
+    }
+    assert all(row["error"] is None for row in rows)
+    assert read_metadata(out)["ehgrn_sweep_schema_version"] == SCHEMA_VERSION
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["runs"] == 12
+    assert summary["succeeded"] == sum(row["success"] for row in rows)
+    ratios = [row["entrapment_ratio"] for row in rows]
+    assert summary["metrics"]["entrapment_ratio"]["min"] == min(ratios)
+    assert summary["metrics"]["entrapment_ratio"]["max"] == max(ratios)
+
+
+def test_a_row_equals_a_single_run_of_its_variant_with_set(local_sweep, tmp_path):
+    sweep, out = local_sweep
+    row = next(
+        r
+        for r in read_rows(out)
+        if r["scene"] == "scenes/tiny2.toml" and r["seed"] == 1 and r["pattern.params"] == "paper"
+    )
+    metrics_path = tmp_path / "metrics.json"
+    scene = sweep.parent / "scenes" / "tiny2.toml"
+    result = ehgrn(
+        "run", scene, "--set", "seed=1", "--set", "pattern.params=paper", "--metrics", metrics_path
+    )
+    assert result.returncode == 0, result.stderr
+    single = json.loads(metrics_path.read_text())
+    single["scene_name"] = single.pop("scene")
+    assert {key: row[key] for key in comparable(single)} == comparable(single)
+    assert single["robots"] == 6
+
+
+def test_ray_local_instance_gives_the_same_rows_as_local_workers(local_sweep, tmp_path):
+    sweep, out = local_sweep
+    run_sweep(sweep, tmp_path / "ray", workers=1, ray=LOCAL_RAY, logs=True)
+    local = {row["run"]: comparable(row) for row in read_rows(out)}
+    remote = {row["run"]: comparable(row) for row in read_rows(tmp_path / "ray")}
+    assert len(remote) == 12
+    assert remote == local
+    logs = sorted(path.stem for path in (tmp_path / "ray" / "logs").glob("*.mcap"))
+    assert logs == sorted(local)
+
+
+def test_run_id_changes_with_the_scene_text_and_is_stable_otherwise(tmp_path):
+    sweep = write_tiny_sweep(tmp_path)
+    first = [spec.run for spec in load_sweep(sweep).runs]
+    assert first == [spec.run for spec in load_sweep(sweep).runs]
+    scene = tmp_path / "scenes" / "tiny0.toml"
+    scene.write_text(scene.read_text().replace("duration = 2.0", "duration = 2.5"))
+    second = [spec.run for spec in load_sweep(sweep).runs]
+    changed = {run for run in first if run not in second}
+    assert len(changed) == 4  # the edited scene's 2 seeds x 2 parameter sets
+    assert len(set(second)) == 12
+
+
+def test_grid_path_values_resolve_from_the_sweep_file(tmp_path, monkeypatch):
+    params = json.loads((ROOT / "ehgrn" / "params" / "paper.json").read_text())
+    (tmp_path / "sets").mkdir()
+    (tmp_path / "sets" / "mine.json").write_text(json.dumps(params))
+    sweep = write_tiny_sweep(tmp_path)
+    sweep.write_text(sweep.read_text().replace('"default", "paper"', '"sets/mine.json"'))
+    monkeypatch.chdir(tmp_path / "scenes")  # not the sweep file's folder
+    runs = load_sweep(sweep).runs
+    assert len(runs) == 6
+    assert all(run.grid == {"pattern.params": "sets/mine.json"} for run in runs)
+    assert all(str((tmp_path / "sets" / "mine.json").resolve()) in run.scene_text for run in runs)
+    paper = next(
+        r for r in load_sweep(write_tiny_sweep(tmp_path / "b")).runs if "paper" in r.grid.values()
+    )
+    assert runs[0].genome == paper.genome
+
+
+BAD_SWEEPS = {
+    "unknown field path": (
+        'scenes = ["scenes/*.toml"]\n[grid]\n"swarm.colour" = [1]\n',
+        "swarm.colour",
+    ),
+    "wrong value type": (
+        'scenes = ["scenes/*.toml"]\n[grid]\n"swarm.count" = ["many"]\n',
+        "integer",
+    ),
+    "empty scene list": ("scenes = []\n", "scenes"),
+    "glob matches nothing": ('scenes = ["family/*.toml"]\n', "matches no file"),
+    "unknown sweep key": ('scenes = ["scenes/*.toml"]\nseed = [1]\n', "seed"),
+    "bad seeds": ('scenes = ["scenes/*.toml"]\nseeds = [-1]\n', "seeds[0]"),
+    "grid not a list": ('scenes = ["scenes/*.toml"]\n[grid]\n"swarm.count" = 5\n', "list"),
+    "params file missing": (
+        'scenes = ["scenes/*.toml"]\n[grid]\n"pattern.params" = ["nowhere.json"]\n',
+        "pattern.params",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SWEEPS))
+def test_bad_sweep_files_are_refused_in_one_line_and_write_nothing(tmp_path, case):
+    text, expected = BAD_SWEEPS[case]
+    write_tiny_sweep(tmp_path)
+    sweep = tmp_path / "bad.toml"
+    sweep.write_text(text)
+    result = ehgrn("sweep", sweep, "--out", tmp_path / "out")
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(sweep) in lines[0] and expected in lines[0], lines
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_new_table_can_be_created_but_parse_scene_still_judges_it(tmp_path):
+    """An override may create a table; the scene schema (not the override) decides."""
+    sweep = write_tiny_sweep(tmp_path)
+    sweep.write_text(sweep.read_text() + '"rates.log_hz" = [5.0]\n')
+    runs = load_sweep(sweep).runs
+    assert all("[rates]" in run.scene_text and "log_hz = 5.0" in run.scene_text for run in runs)
+
+
+def test_an_existing_results_folder_needs_resume(local_sweep):
+    sweep, out = local_sweep
+    before = (out / "results.parquet").read_bytes()
+    result = ehgrn("sweep", sweep, "--out", out)
+    assert result.returncode == 2 and "--resume" in result.stderr
+    assert (out / "results.parquet").read_bytes() == before
+
+
+def wait_for_rows(out: Path, process: subprocess.Popen, deadline_s: float = 120.0) -> int:
+    """Block until the sweep has recorded at least one row (a state, not a sleep)."""
+    started = time.monotonic()
+    while time.monotonic() - started < deadline_s:
+        if (out / "results.parquet").exists():
+            rows = len(read_rows(out))
+            if rows:
+                return rows
+        assert process.poll() is None, process.stderr.read()
+        time.sleep(0.02)
+    raise AssertionError("the sweep recorded no row in time")
+
+
+def start_sweep(sweep: Path, out: Path, *extra) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "ehgrn.cli", "sweep", sweep, "--out", out, "--workers", "1", *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+
+
+def test_sigkill_mid_sweep_then_resume_runs_every_run_exactly_once(tmp_path):
+    sweep = write_tiny_sweep(tmp_path, seeds=(0, 1, 2, 3))
+    out = tmp_path / "out"
+    process = start_sweep(sweep, out)
+    wait_for_rows(out, process)
+    os.killpg(process.pid, signal.SIGKILL)  # the driver and its workers, at once
+    process.wait()
+    kept = read_rows(out)
+    assert 1 <= len(kept) < 24
+    result = ehgrn("sweep", sweep, "--out", out, "--workers", "2", "--resume")
+    assert result.returncode == 0, result.stderr
+    runs = [row["run"] for row in read_rows(out)]
+    assert sorted(runs) == sorted(spec.run for spec in load_sweep(sweep).runs)
+    assert len(runs) == len(set(runs)) == 24
+    assert {row["run"] for row in kept} <= set(runs)
+
+
+def test_ctrl_c_stops_the_sweep_with_130_and_keeps_finished_rows(tmp_path):
+    sweep = write_tiny_sweep(tmp_path, seeds=(0, 1, 2, 3))
+    out = tmp_path / "out"
+    process = start_sweep(sweep, out)
+    wait_for_rows(out, process)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    rows = read_rows(out)
+    assert 1 <= len(rows) < 24 and len({row["run"] for row in rows}) == len(rows)
+
+
+def test_a_run_over_its_timeout_becomes_an_error_row(tmp_path):
+    sweep = write_tiny_sweep(tmp_path, seeds=(0,), duration=30.0)
+    sweep.write_text(sweep.read_text().replace("tiny*.toml", "tiny0.toml"))
+    results = run_sweep(sweep, tmp_path / "out", workers=1, run_timeout=0.2)
+    rows = results.rows
+    assert len(rows) == 2
+    assert all("timed out after 0.2 s" in row["error"] and not row["success"] for row in rows)
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["succeeded"] == 0
+
+
+def test_sweep_report_groups_by_a_grid_field_and_plots(local_sweep, tmp_path):
+    _, out = local_sweep
+    plot = tmp_path / "report.png"
+    result = ehgrn("sweep-report", out, "--by", "pattern.params", "--plot", plot)
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert lines[0].startswith("| pattern.params | runs |")
+    body = {line.split("|")[1].strip(): line for line in lines[2:]}
+    assert set(body) == {"default", "paper"}
+    assert all(line.split("|")[2].strip() == "6" for line in body.values())
+    assert plot.stat().st_size > 0
+    bad = ehgrn("sweep-report", out, "--by", "swarm.colour")
+    assert bad.returncode == 2 and "swarm.colour" in bad.stderr
+
+
+def test_wilson_interval_matches_its_closed_form():
+    low, high = wilson_interval(5, 10)
+    assert low == pytest.approx(0.2366, abs=1e-4) and high == pytest.approx(0.7634, abs=1e-4)
+    assert wilson_interval(0, 6) == (0.0, pytest.approx(0.3903, abs=1e-4))
+    assert wilson_interval(6, 6) == (pytest.approx(0.6097, abs=1e-4), 1.0)
+    low, high = wilson_interval(95, 100)
+    assert low == pytest.approx(0.8882, abs=1e-4) and high == pytest.approx(0.9785, abs=1e-4)
+
+
+GOOD = {
+    "entrapment_ratio": 0.9,
+    "max_gap_deg": 60.0,
+    "robots": 20,
+    "robot_collisions": 3,
+    "max_speed": 0.8,
+    "min_obstacle_clearance": None,
+}
+
+
+@pytest.mark.parametrize(
+    ("change", "expected"),
+    [
+        ({}, True),
+        ({"complete": True, "obstacle_contacts": 0, "min_obstacle_clearance": 0.5}, True),
+        ({"complete": False}, False),
+        ({"entrapment_ratio": 0.849}, False),
+        ({"max_gap_deg": 90.5}, False),
+        ({"obstacle_contacts": 1}, False),
+        ({"min_obstacle_clearance": 0.0}, False),
+        ({"robot_collisions": 4}, False),
+        ({"robots": 40, "robot_collisions": 6}, True),
+        ({"max_speed": 0.8 * 1.025 + 1e-6}, False),
+    ],
+)
+def test_success_rule_of_the_contract(change, expected):
+    assert succeeded({**GOOD, **change}, max_speed=0.8) is expected
