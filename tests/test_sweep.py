@@ -319,3 +319,55 @@ GOOD = {
 )
 def test_success_rule_of_the_contract(change, expected):
     assert succeeded({**GOOD, **change}, max_speed=0.8) is expected
+
+
+TWO_NODES = """
+set -eu
+ip link set lo up
+ray_dir=$(mktemp -d /tmp/ehgrn-ray.XXXX)
+trap 'ray stop --force >/dev/null 2>&1 || true; rm -rf "$ray_dir"' EXIT
+common="--num-cpus 1 --node-ip-address 127.0.0.1 --object-store-memory 100000000"
+ray start --head --port {port} --temp-dir "$ray_dir" --include-dashboard false \
+  --disable-usage-stats $common >/dev/null
+ray start --address 127.0.0.1:{port} $common >/dev/null
+python -c "import ray; ray.init(address='127.0.0.1:{port}'); \
+print('alive nodes:', sum(node['Alive'] for node in ray.nodes()))"
+python -m ehgrn.cli sweep {sweep} --out {out} --ray 127.0.0.1:{port} --logs
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(os.geteuid() != 0, reason="unshare -n needs root")
+def test_two_node_ray_cluster_in_a_network_namespace(local_sweep, tmp_path):
+    """Head and worker node (one CPU each) on 127.0.0.1 inside a network and PID namespace
+    made here: when the script ends, however it ends, every Ray process in it ends too."""
+    sweep, local_out = local_sweep
+    out = tmp_path / "cluster"
+    script = TWO_NODES.format(port=6390, sweep=sweep, out=out)
+    env = {
+        **os.environ,
+        "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}",
+        "RAY_AUTH_MODE": "token",
+    }
+    result = subprocess.run(
+        [
+            "unshare",
+            "--net",
+            "--pid",
+            "--fork",
+            "--mount-proc",
+            "--kill-child",
+            "bash",
+            "-c",
+            script,
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "alive nodes: 2" in result.stdout
+    remote = {row["run"]: comparable(row) for row in read_rows(out)}
+    assert remote == {row["run"]: comparable(row) for row in read_rows(local_out)}
+    assert len(list((out / "logs").glob("*.mcap"))) == 12
