@@ -371,3 +371,47 @@ def test_two_node_ray_cluster_in_a_network_namespace(local_sweep, tmp_path):
     remote = {row["run"]: comparable(row) for row in read_rows(out)}
     assert remote == {row["run"]: comparable(row) for row in read_rows(local_out)}
     assert len(list((out / "logs").glob("*.mcap"))) == 12
+
+
+def descendants(pid: int) -> set[int]:
+    """Process ids below ``pid``, read from /proc."""
+    parents: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            parent = int(stat.rsplit(")", 1)[1].split()[1])
+            parents.setdefault(parent, []).append(int(entry.name))
+    found, todo = set(), [pid]
+    while todo:
+        children = parents.get(todo.pop(), [])
+        found.update(children)
+        todo.extend(children)
+    return found
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def test_ctrl_c_stops_a_ray_instance_the_sweep_started(tmp_path):
+    sweep = write_tiny_sweep(tmp_path, seeds=(0, 1, 2, 3))
+    out = tmp_path / "out"
+    process = start_sweep(sweep, out, "--ray")
+    wait_for_rows(out, process, deadline_s=300)
+    started = descendants(process.pid)
+    assert started  # the Ray instance's processes (GCS, raylet, workers)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr[-2000:]
+    deadline = time.monotonic() + 60
+    while any(alive(pid) for pid in started) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in started if alive(pid)]
+    assert 1 <= len(read_rows(out)) < 24
