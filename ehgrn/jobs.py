@@ -18,7 +18,10 @@ from ehgrn.upper.pattern import PatternField, generate_patterns
 
 def scene_pattern(scene: Scene, time: float = 0.0, params: str | None = None) -> PatternField:
     """The upper layer alone on the scene's targets and obstacles at ``time`` (s)."""
-    genome = resolve_genome(params or scene.params, scene.source)
+    if params:
+        genome = resolve_genome(params, "command line", "--params")
+    else:
+        genome = resolve_genome(scene.params, scene.source)
     obstacles = scene.obstacle_positions(time)
     return generate_patterns(
         scene.target_positions(time),

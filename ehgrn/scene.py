@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ehgrn.errors import InputError, read_input
+from ehgrn.errors import InputError, check_nesting, read_input
 from ehgrn.upper.options import PatternRequirement
 
 
@@ -264,10 +264,13 @@ def _table_list(root: _Fields, key: str, minimum: int) -> list:
 
 def parse_scene(text: str, source: str = "<scene>") -> Scene:
     """Validate a scene's TOML text; ``source`` names it in errors."""
+    check_nesting(text, source, "toml")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise InputError(source, "toml", f"is not valid TOML ({error})") from None
+    except RecursionError:
+        raise InputError(source, "toml", "nests too deeply to parse") from None
     root = _Fields(data, source, "")
     name = root.string("name", required=True)
     duration = root.number("duration", required=True, positive=True)
@@ -350,7 +353,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         failures.append(Failure(time, tuple(robots)))
         fields.finish()
     root.finish()
-    return Scene(
+    scene = Scene(
         name=name,
         duration=duration,
         seed=seed,
@@ -372,6 +375,8 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         source=source,
         text=text,
     )
+    check_limits(scene)
+    return scene
 
 
 def _check_rates(rates: Rates, source: str) -> None:
@@ -383,6 +388,103 @@ def _check_rates(rates: Rates, source: str) -> None:
                 f"{getattr(rates, slow):g} Hz must divide {getattr(rates, fast):g} Hz "
                 "a whole number of times",
             )
+
+
+# Limits (issue 13): what cannot run is refused before anything is allocated. -----------------
+#: Largest swarm a scene may ask for (the simulator targets 5000; beyond this, refused).
+MAX_ROBOTS = 20_000
+#: Largest |coordinate|, spawn radius or obstacle radius (m).
+MAX_COORDINATE = 1e4
+#: Longest duration (s) of a scene.
+MAX_DURATION = 1e6
+#: The e-puck's body diameter (m), 2 x ``ehgrn.sim.arena.BODY_RADIUS``.
+BODY_DIAMETER = 0.074
+#: Gap (m) the spawn keeps between robot centres (``ehgrn.sim.arena.spawn_poses``).
+SPAWN_SEPARATION = 0.25
+#: Area fraction of the spawn disc that random placement can fill quickly (random sequential
+#: adsorption jams at 0.547; 0.4 leaves room for the rejection sampler).
+SPAWN_PACKING = 0.4
+
+
+def spawn_capacity(radius: float, separation: float = SPAWN_SEPARATION) -> int:
+    """Robots a spawn disc of ``radius`` (m) holds ``separation`` (m) apart (see SPAWN_PACKING)."""
+    return int(SPAWN_PACKING * (radius / (separation / 2) + 1) ** 2)
+
+
+def check_limits(scene: Scene) -> None:
+    """Refuse sizes that cannot run and scenes whose physics would go wrong, naming the limit."""
+    source = scene.source
+
+    def fail(field: str, problem: str) -> InputError:
+        return InputError(source, field, problem)
+
+    if scene.robot_count > MAX_ROBOTS:
+        raise fail("swarm.count", f"{scene.robot_count} robots; the limit is {MAX_ROBOTS}")
+    if scene.duration > MAX_DURATION:
+        raise fail("duration", f"{scene.duration:g} s; the limit is {MAX_DURATION:g} s")
+    control_period = 1.0 / scene.rates.control
+    if scene.duration < control_period - 1e-12:
+        raise fail(
+            "duration",
+            f"{scene.duration:g} s is shorter than one control step ({control_period:g} s)",
+        )
+    if scene.max_speed * control_period >= BODY_DIAMETER:
+        raise fail(
+            "rates.control_hz",
+            f"at {scene.rates.control:g} Hz a robot at max_speed {scene.max_speed:g} m/s moves "
+            f"{scene.max_speed * control_period:g} m per control step, not less than its "
+            f"{BODY_DIAMETER} m diameter; raise control_hz above "
+            f"{scene.max_speed / BODY_DIAMETER:g} Hz or lower max_speed",
+        )
+    coordinates = [("swarm.spawn.center", scene.spawn_center)]
+    coordinates += [
+        ("swarm.positions", None if scene.positions is None else scene.positions[:, :2])
+    ]
+    coordinates += [(f"targets[{i}]", t.points) for i, t in enumerate(scene.targets)]
+    coordinates += [(f"obstacles[{i}]", o.trajectory.points) for i, o in enumerate(scene.obstacles)]
+    for field_name, values in coordinates:
+        if values is not None and np.any(np.abs(values) > MAX_COORDINATE):
+            raise fail(field_name, f"a coordinate beyond +-{MAX_COORDINATE:g} m (the limit)")
+    if scene.spawn_radius > MAX_COORDINATE:
+        raise fail(
+            "swarm.spawn.radius", f"{scene.spawn_radius:g} m; the limit is {MAX_COORDINATE:g} m"
+        )
+    for index, obstacle in enumerate(scene.obstacles):
+        if obstacle.radius > MAX_COORDINATE:
+            raise fail(f"obstacles[{index}].radius", f"the limit is {MAX_COORDINATE:g} m")
+    if scene.positions is None:
+        capacity = spawn_capacity(scene.spawn_radius)
+        if scene.robot_count > capacity:
+            raise fail(
+                "swarm.spawn.radius",
+                f"a disc of {scene.spawn_radius:g} m holds at most {capacity} robots "
+                f"{SPAWN_SEPARATION} m apart, not {scene.robot_count}",
+            )
+        return
+    _check_positions(scene, fail)
+
+
+def _check_positions(scene: Scene, fail) -> None:
+    """No two robots closer than a body diameter, and none inside an obstacle (KD-tree)."""
+    from scipy.spatial import cKDTree
+
+    points = scene.positions[:, :2]
+    pairs = cKDTree(points).query_pairs(BODY_DIAMETER, output_type="ndarray")
+    if len(pairs):
+        first, second = sorted(int(i) for i in pairs[0])
+        raise fail(
+            "swarm.positions",
+            f"robots {first} and {second} are closer than a body diameter ({BODY_DIAMETER} m)",
+        )
+    if scene.obstacles:
+        centres = scene.obstacle_positions(0.0)
+        for index, (centre, radius) in enumerate(zip(centres, scene.obstacle_radii, strict=True)):
+            inside = np.flatnonzero(np.hypot(*(points - centre).T) < radius + BODY_DIAMETER / 2)
+            if len(inside):
+                raise fail(
+                    "swarm.positions",
+                    f"robot {int(inside[0])} starts inside obstacles[{index}]",
+                )
 
 
 def load_scene(path: str | Path) -> Scene:

@@ -99,7 +99,7 @@ def genome_from_dict(data: object, source: str = "<parameters>") -> Genome:
     if "genome" in data:
         return genome_from_dict(data["genome"], source)
     version = data.get("format_version")
-    if version != FORMAT_VERSION:
+    if isinstance(version, bool) or version != FORMAT_VERSION:
         raise InputError(source, "format_version", f"must be {FORMAT_VERSION}, got {version!r}")
     theta = data.get("theta")
     if not isinstance(theta, list) or len(theta) != N_THETA:
@@ -126,6 +126,8 @@ def load_genome(path: str | Path) -> Genome:
         raise InputError(
             source, "params", f"is not valid JSON ({error.msg}, line {error.lineno})"
         ) from None
+    except RecursionError:
+        raise InputError(source, "params", "nests too deeply to parse") from None
     return genome_from_dict(data, source)
 
 
@@ -146,12 +148,20 @@ def preset(name: str) -> Genome:
 
 
 def resolve_genome(spec: str, source: str = "<scene>", field: str = "params") -> Genome:
-    """A preset name or a path to a parameter file."""
+    """A preset name or a path to a parameter file.
+
+    A relative path given by a scene file (``source``) is taken from the scene's folder; from
+    the current directory when no such file is there (or ``source`` is not a file).
+    """
     if spec in PRESETS:
         return preset(spec)
     path = Path(spec)
-    if not path.is_file():
+    if not path.is_absolute() and Path(source).is_file():
+        beside = Path(source).parent / path
+        if beside.exists():
+            path = beside
+    if not path.exists():
         raise InputError(
-            source, field, f"is neither a preset ({', '.join(PRESETS)}) nor a file: {spec}"
+            source, field, f"{spec} is neither a preset ({', '.join(PRESETS)}) nor a file"
         )
     return load_genome(path)
