@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import signal
 import sys
 from collections.abc import Sequence
 
 from ehgrn import __version__
 from ehgrn.errors import InputError, SimulationError
-from ehgrn.observers.overlay import SNAPSHOT_SIZE
+
+SNAPSHOT_SIZE = (960, 720)  # = ehgrn.observers.overlay.SNAPSHOT_SIZE (kept light to import)
+#: Largest snapshot side (pixels): OSMesa renders 4096 x 4096 in about 10 s a frame.
+MAX_SNAPSHOT_SIDE = 4096
 
 
 def _times(text: str) -> list[float]:
@@ -17,9 +22,19 @@ def _times(text: str) -> list[float]:
         times = [float(item) for item in text.split(",") if item.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be comma-separated seconds, got {text!r}") from None
-    if not times or any(t < 0 or t != t for t in times):
-        raise argparse.ArgumentTypeError(f"must be non-negative seconds, got {text!r}")
+    if not times or any(t < 0 or not math.isfinite(t) for t in times):
+        raise argparse.ArgumentTypeError(f"must be finite non-negative seconds, got {text!r}")
     return times
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -27,9 +42,18 @@ def _size(text: str) -> tuple[int, int]:
         width, height = (int(part) for part in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be WIDTHxHEIGHT, got {text!r}") from None
-    if not (16 <= width <= 8192 and 16 <= height <= 8192):
-        raise argparse.ArgumentTypeError(f"must be 16-8192 pixels each way, got {text!r}")
+    side = MAX_SNAPSHOT_SIDE
+    if not (16 <= width <= side and 16 <= height <= side):
+        raise argparse.ArgumentTypeError(f"must be 16-{side} pixels each way, got {text!r}")
     return width, height
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors as one line (contract: one line, exit 2), not usage plus error."""
+
+    def error(self, message: str) -> None:
+        print(f"ehgrn: command line: {self.prog}: {' '.join(message.split())}", file=sys.stderr)
+        raise SystemExit(2)
 
 
 def _pattern(arguments: argparse.Namespace) -> int:
@@ -95,6 +119,13 @@ def _metrics(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _recover(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import recover_job
+
+    print(json.dumps(recover_job(arguments.log, arguments.output)))
+    return 0
+
+
 def _export(arguments: argparse.Namespace) -> int:
     from ehgrn.jobs import export_job
 
@@ -131,9 +162,7 @@ def _evolve(arguments: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="ehgrn", description="EH-GRN swarm entrapment on MuJoCo physics."
-    )
+    parser = _Parser(prog="ehgrn", description="EH-GRN swarm entrapment on MuJoCo physics.")
     parser.add_argument("--version", action="version", version=f"ehgrn {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -141,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
         "pattern", help="run the upper layer alone on a scene's targets and obstacles"
     )
     pattern.add_argument("scene", help="scene file (TOML)")
-    pattern.add_argument("--time", type=float, default=0.0, help="scene time in s (default 0)")
+    pattern.add_argument("--time", type=_finite, default=0.0, help="scene time in s (default 0)")
     pattern.add_argument(
         "--params", help="'default', 'paper' or a parameter JSON file (default: the scene's)"
     )
@@ -196,6 +225,13 @@ def build_parser() -> argparse.ArgumentParser:
     evolve.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     evolve.set_defaults(handler=_evolve)
 
+    recover = commands.add_parser(
+        "recover", help="rewrite an unfinished or damaged log as a finished, indexed one"
+    )
+    recover.add_argument("log", help="MCAP log to read (as far as it is readable)")
+    recover.add_argument("output", help="finished MCAP log to write")
+    recover.set_defaults(handler=_recover)
+
     export = commands.add_parser("export", help="write a scene's assembled MuJoCo model as MJCF")
     export.add_argument("scene", help="scene file (TOML)")
     export.add_argument("-o", "--output", required=True, help="MJCF file to write")
@@ -203,19 +239,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    arguments = build_parser().parse_args(argv)
+    """Run one command. SIGTERM is Ctrl-C from the first instant (exit 130)."""
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
+        arguments = build_parser().parse_args(argv)
         return arguments.handler(arguments)
     except InputError as error:
         print(f"ehgrn: {error}", file=sys.stderr)
         return 2
     except SimulationError as error:
-        print(f"ehgrn: {error}", file=sys.stderr)
+        print(f"ehgrn: {' '.join(str(error).split())}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("ehgrn: interrupted", file=sys.stderr)
         return 130
+    except OSError as error:
+        from ehgrn.outputs import disk_full
+
+        where = error.filename or "output"
+        problem = "disk full" if disk_full(error) else error.strerror or str(error)
+        print(f"ehgrn: {where}: {problem}", file=sys.stderr)
+        return 1
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

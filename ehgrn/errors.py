@@ -50,13 +50,8 @@ def nesting_depth(text: str) -> int:
     return int(np.cumsum(steps).max(initial=0))
 
 
-def read_bytes(path: str | Path, field: str, limit: int = MAX_INPUT_BYTES) -> bytes:
-    """The bytes of a regular file of at most ``limit`` bytes, or an ``InputError``.
-
-    FIFOs, devices and directories are refused from ``os.stat`` without opening them; the
-    file is opened non-blocking and read at most ``limit + 1`` bytes, so that it cannot
-    block or grow past the limit while being read.
-    """
+def check_regular_file(path: str | Path, field: str) -> os.stat_result:
+    """``os.stat`` of a regular file, or an ``InputError`` (FIFOs and devices are not opened)."""
     source = str(path)
     try:
         status = os.stat(path)
@@ -67,6 +62,18 @@ def read_bytes(path: str | Path, field: str, limit: int = MAX_INPUT_BYTES) -> by
         raise InputError(source, field, "is a directory, not a file")
     if not stat.S_ISREG(status.st_mode):
         raise InputError(source, field, "is not a regular file (a FIFO, socket or device)")
+    return status
+
+
+def read_bytes(path: str | Path, field: str, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes, or an ``InputError``.
+
+    FIFOs, devices and directories are refused from ``os.stat`` without opening them; the
+    file is opened non-blocking and read at most ``limit + 1`` bytes, so that it cannot
+    block or grow past the limit while being read.
+    """
+    source = str(path)
+    status = check_regular_file(path, field)
     if status.st_size > limit:
         raise InputError(
             source, field, f"is {status.st_size} bytes; the limit is {limit} bytes ({_mib(limit)})"

@@ -10,7 +10,7 @@ from pathlib import Path
 from ehgrn.errors import InputError
 from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.observers.overlay import SNAPSHOT_SIZE
-from ehgrn.outputs import write_json
+from ehgrn.outputs import check_extra, check_outputs, write_json
 from ehgrn.scene import Scene, load_scene
 from ehgrn.upper.genome import resolve_genome
 from ehgrn.upper.pattern import PatternField, generate_patterns
@@ -40,6 +40,12 @@ def pattern_job(
     json_path: str | Path | None = None,
     png_path: str | Path | None = None,
 ) -> PatternField:
+    check_outputs(
+        {"SCENE": scene_path, "--params": _params_file(params)},
+        {"--json": json_path, "--png": png_path},
+    )
+    if png_path:
+        check_extra("matplotlib", "--png", "plot")
     scene = load_scene(scene_path)
     result = scene_pattern(scene, time, params)
     if json_path:
@@ -55,6 +61,29 @@ def pattern_job(
             title=f"{scene.name} at t = {time:g} s",
         )
     return result
+
+
+def _params_file(params: str | None) -> str | None:
+    from ehgrn.upper.genome import PRESETS
+
+    return params if params and params not in PRESETS else None
+
+
+def snapshot_paths(times: list[float] | None, directory: str | Path | None) -> dict[str, Path]:
+    """The snapshot file of each time (contract: ``t{T:06.2f}.png``), one per distinct name."""
+    from ehgrn.observers.render import snapshot_name
+
+    return {f"--snapshots {t:g}": Path(directory or ".") / snapshot_name(t) for t in (times or [])}
+
+
+def _distinct_times(times: list[float] | None) -> list[float]:
+    """Times whose snapshot names differ (the first of each name is kept), in order."""
+    from ehgrn.observers.render import snapshot_name
+
+    chosen: dict[str, float] = {}
+    for t in times or []:
+        chosen.setdefault(snapshot_name(t), t)
+    return sorted(chosen.values())
 
 
 def _terminate_as_interrupt(signum, frame) -> None:
@@ -83,19 +112,33 @@ def run_job(
     """Simulate a scene headless; write its log, snapshots and metrics where asked.
 
     SIGTERM is handled like Ctrl-C: the log is finished and the interruption re-raised. A
-    physics blow-up removes the log and writes no metrics.
+    physics blow-up finishes the log as far as it got (``complete: false``) and writes no
+    metrics. Every output path is checked before any work (``check_outputs``).
     """
-    from ehgrn.errors import SimulationError
+    import sys
+
     from ehgrn.observers.mcap_log import McapLogger
     from ehgrn.observers.snapshots import SnapshotObserver
     from ehgrn.sim.simulation import Simulation
 
+    snapshot_times = _distinct_times(snapshot_times)
+    check_outputs(
+        {"SCENE": scene_path},
+        {
+            "--log": log_path,
+            "--metrics": metrics_path,
+            **snapshot_paths(snapshot_times, snapshot_dir),
+        },
+        {"--snapshot-dir": snapshot_dir if snapshot_times else None},
+    )
     scene = load_scene(scene_path)
     genome = resolve_genome(scene.params, scene.source)
     if snapshot_times and any(t > scene.duration for t in snapshot_times):
         raise InputError(
             scene.source, "--snapshots", f"times must lie within [0, {scene.duration:g}] s"
         )
+    if progress:
+        print(f"ehgrn: building the model of {scene.robot_count} robots", file=sys.stderr)
     metrics = MetricsObserver()
     simulation = Simulation(scene, genome, observers=[metrics])
     if log_path:
@@ -113,13 +156,8 @@ def run_job(
         simulation.observers.append(
             SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)
         )
-    try:
-        with _sigterm_as_interrupt():
-            simulation.run(progress=progress)
-    except SimulationError:
-        if log_path:
-            Path(log_path).unlink(missing_ok=True)
-        raise
+    with _sigterm_as_interrupt():
+        simulation.run(progress=progress)
     if metrics_path:
         write_json(metrics_path, metrics.metrics)
     return metrics.metrics
@@ -135,12 +173,29 @@ def replay_job(
     """Render snapshots (and optionally a video) from a log without simulating."""
     from ehgrn.observers.replay import replay
 
+    snapshot_times = _distinct_times(snapshot_times)
+    check_outputs(
+        {"LOG": log_path},
+        {"--video": video_path, **snapshot_paths(snapshot_times, snapshot_dir)},
+        {"--snapshot-dir": snapshot_dir if snapshot_times else None},
+    )
+    if video_path:
+        check_extra("imageio", "--video", "video")
+        check_extra("imageio_ffmpeg", "--video", "video")
     return replay(log_path, snapshot_times, snapshot_dir, video_path, snapshot_size)
+
+
+def recover_job(log_path: str | Path, output: str | Path) -> dict:
+    """Rewrite an unfinished or damaged log as a finished, indexed one."""
+    from ehgrn.observers.recover import recover
+
+    return recover(log_path, output)
 
 
 def metrics_job(log_path: str | Path, json_path: str | Path | None = None) -> dict:
     from ehgrn.observers.log_reader import read_log
 
+    check_outputs({"LOG": log_path}, {"--json": json_path})
     metrics = read_log(log_path).metrics()
     if json_path:
         write_json(json_path, metrics)
@@ -154,6 +209,7 @@ def export_job(scene_path: str | Path, output: str | Path) -> None:
     from ehgrn.outputs import atomic_path
     from ehgrn.sim.arena import build_arena, spawn_poses
 
+    check_outputs({"SCENE": scene_path}, {"--output": output})
     scene = load_scene(scene_path)
     arena = build_arena(scene, spawn_poses(scene, np.random.default_rng(scene.seed)))
     with atomic_path(output) as temporary:
@@ -185,12 +241,17 @@ def evolve_job(
             raise InputError("command line", name, f"must be >= {minimum}, got {value}")
     if parents > popsize:
         raise InputError("command line", "--parents", f"must not exceed --popsize ({popsize})")
+    if not 0 <= seed < 2**32:
+        raise InputError("command line", "--seed", f"must be in [0, 2^32), got {seed}")
     options = EvolutionOptions(
         generations=generations, popsize=popsize, parents=parents, seed=seed, workers=workers
     )
     checkpoint = checkpoint or f"{out}.checkpoint"
+    check_outputs({}, {"--out": out, "--checkpoint": checkpoint})
     if resume and not Path(checkpoint).exists():
         raise InputError(str(checkpoint), "--resume", "no checkpoint to resume from")
+    if resume:
+        load_checkpoint(checkpoint)  # a damaged checkpoint is refused before any work
     try:
         with _sigterm_as_interrupt():
             state = evolve(options, checkpoint, resume, progress=progress)

@@ -72,8 +72,12 @@ def compute_metrics(
     d_max: float,
     has_obstacles: bool,
     wall_time: float | None = None,
+    complete: bool = True,
 ) -> dict:
-    """Every key of the contract's section 3, plus per-target gaps and time in band."""
+    """Every key of the contract's section 3, plus per-target gaps and time in band.
+
+    A run cut short (``complete`` false, contract section 7) passes its simulated time as
+    ``duration``: the final window is then the last quarter of what was simulated."""
     if not samples:
         raise ValueError("no samples to compute metrics from")
     times = np.array([s.time for s in samples])
@@ -114,6 +118,7 @@ def compute_metrics(
         "gap_deg_per_target": [float(g) for g in gaps],
         "time_in_band": float(np.mean(in_band)),
         "samples": len(samples),
+        "complete": bool(complete),
     }
     if wall_time is not None:
         metrics["wall_time"] = float(wall_time)

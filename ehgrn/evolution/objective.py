@@ -88,7 +88,12 @@ _WORKER_OBJECTIVE: Objective | None = None
 
 
 def _start_worker(environments, options, requirement) -> None:
+    """Workers ignore Ctrl-C: the main process alone handles it (no worker tracebacks)."""
+    import signal
+
     global _WORKER_OBJECTIVE
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _WORKER_OBJECTIVE = Objective(environments, options, requirement)
 
 

@@ -3,19 +3,24 @@
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import orjson
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
+from mcap.exceptions import InvalidMagic
+from mcap.records import Attachment, Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 
-from ehgrn.errors import InputError
+from ehgrn.errors import InputError, check_regular_file
 from ehgrn.metrics import MetricSample, compute_metrics
 from ehgrn.observers.overlay import Overlay
 from ehgrn.scene import Scene, parse_scene
+
+#: Metadata record written when a log is finished: ``complete`` "true" or "false".
+END_METADATA = "ehgrn.end"  # = ehgrn.observers.mcap_log.END_METADATA (no mujoco import here)
 
 
 @dataclass
@@ -23,6 +28,7 @@ class RunLog:
     metadata: dict[str, str]
     states: list[dict]
     scene: Scene
+    complete: bool = True  # false: the run or its log stopped before the scene's duration
 
     @property
     def start_poses(self) -> np.ndarray:
@@ -51,14 +57,18 @@ class RunLog:
         ]
 
     def metrics(self) -> dict:
+        """Contract sections 3 and 7; a log cut short gives ``complete: false`` and the
+        simulated time as ``duration``."""
         scene = self.scene
+        complete = self.complete and self.states[-1]["time"] >= scene.duration - 1e-6
         return compute_metrics(
             self.metric_samples(),
             scene.name,
-            scene.duration,
+            scene.duration if complete else float(self.states[-1]["time"]),
             scene.requirement.d_min,
             scene.requirement.d_max,
             bool(scene.obstacles),
+            complete=complete,
         )
 
     def overlays(self) -> Iterator[Overlay]:
@@ -96,23 +106,193 @@ def _overlay(state: dict, pattern: list[dict] | None) -> Overlay:
     )
 
 
-def read_log(path: str | Path) -> RunLog:
+#: Largest record the reader loads (bytes); a damaged length field cannot ask for more.
+MAX_RECORD_BYTES = 1 << 30
+#: Keys the ``ehgrn.run`` metadata must hold.
+REQUIRED_METADATA = ("scene_text", "start_poses")
+
+
+@dataclass
+class LogRecords:
+    """Everything readable in an MCAP file, in order, read as a stream (no index needed)."""
+
+    header: Header | None = None
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    messages: list[Message] = field(default_factory=list)
+    metadata: list[Metadata] = field(default_factory=list)
+    attachments: list[Attachment] = field(default_factory=list)
+    finished: bool = False  # the footer was reached
+    skipped_chunks: int = 0
+    stopped: str | None = None  # why reading ended before the footer
+
+
+def read_records(path: str | Path, topics: tuple[str, ...] | None = None) -> LogRecords:
+    """Read a log chunk by chunk as far as it is readable.
+
+    A corrupt chunk (bad compression or CRC) is skipped with one warning line on stderr; a
+    truncated or damaged record ends the reading there (a killed run's log is a prefix).
+    ``topics``: keep only these channels' messages. Raises ``InputError`` if the file is not
+    a readable MCAP file at all.
+    """
+    from mcap.stream_reader import breakup_chunk
+
     source = str(path)
-    metadata: dict[str, str] = {}
-    states: list[dict] = []
+    check_regular_file(path, "log")
+    records = LogRecords()
+    kept: list[Message] = []
     try:
-        with open(path, "rb") as stream:
-            reader = make_reader(stream)
-            for record in reader.iter_metadata():
-                if record.name == "ehgrn.run":
-                    metadata = dict(record.metadata)
-            for _schema, _channel, message in reader.iter_messages(topics=["/swarm/state"]):
-                states.append(orjson.loads(message.data))
-    except FileNotFoundError:
-        raise InputError(source, "log", "does not exist") from None
-    except (McapError, ValueError, KeyError, OSError) as error:
-        raise InputError(source, "log", f"is not a readable ehgrn MCAP log ({error})") from None
-    if not metadata or not states:
-        raise InputError(source, "log", "holds no ehgrn run (metadata or /swarm/state missing)")
-    scene = parse_scene(metadata["scene_text"], metadata.get("scene_source", source))
-    return RunLog(metadata, states, scene)
+        stream = open(path, "rb")  # noqa: SIM115 - closed below
+    except OSError as error:
+        raise InputError(source, "log", f"cannot be read ({error.strerror})") from None
+    with stream:
+        reader = StreamReader(stream, emit_chunks=True, record_size_limit=MAX_RECORD_BYTES)
+        iterator = reader.records
+        while True:
+            try:
+                record = next(iterator)
+            except StopIteration:
+                break
+            except InvalidMagic:
+                if records.header is None:
+                    raise InputError(source, "log", "is not an MCAP file (bad magic)") from None
+                records.stopped = "damaged end of file"
+                break
+            except Exception as error:  # noqa: BLE001 - any damage ends the readable prefix
+                if records.header is None:
+                    raise InputError(
+                        source, "log", f"is not a readable MCAP file ({type(error).__name__})"
+                    ) from None
+                records.stopped = f"truncated or damaged ({type(error).__name__})"
+                break
+            if isinstance(record, Chunk):
+                try:
+                    inner = breakup_chunk(record, validate_crc=True)
+                except Exception:  # noqa: BLE001 - a corrupt chunk is skipped, not fatal
+                    records.skipped_chunks += 1
+                    continue
+                for item in inner:
+                    _keep(records, item, kept)
+            elif isinstance(record, Footer):
+                records.finished = True
+            else:
+                _keep(records, record, kept)
+    if records.skipped_chunks:
+        print(
+            f"ehgrn: warning: {source}: skipped {records.skipped_chunks} corrupt chunk(s)",
+            file=sys.stderr,
+        )
+    wanted = None
+    if topics is not None:
+        wanted = {cid for cid, channel in records.channels.items() if channel.topic in topics}
+    records.messages = [m for m in kept if wanted is None or m.channel_id in wanted]
+    return records
+
+
+def _keep(records: LogRecords, record: object, messages: list[Message]) -> None:
+    if isinstance(record, Message):
+        messages.append(record)
+    elif isinstance(record, Channel):
+        records.channels[record.id] = record
+    elif isinstance(record, Schema):
+        records.schemas[record.id] = record
+    elif isinstance(record, Metadata):
+        records.metadata.append(record)
+    elif isinstance(record, Attachment):
+        records.attachments.append(record)
+    elif isinstance(record, Header):
+        records.header = record
+
+
+def _check_state(state: object, robots: int, index: int, source: str) -> dict:
+    """A /swarm/state message with the fields and shapes the metrics and replay read."""
+
+    def fail(problem: str) -> InputError:
+        return InputError(source, f"/swarm/state[{index}]", problem)
+
+    if not isinstance(state, dict):
+        raise fail("is not a JSON object")
+    shapes = {
+        "positions": (robots, 2),
+        "headings": (robots,),
+        "active": (robots,),
+        "organising": (robots,),
+        "steering_to": (robots,),
+        "target_positions": (None, 2),
+        "obstacle_positions": (None, 2),
+    }
+    for key in ("time", "pattern_count", "new_robot_contacts", "max_speed_since_last"):
+        value = state.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise fail(f"{key} is missing or not a number")
+    if "min_clearance_since_last" not in state or "pattern" not in state:
+        raise fail("min_clearance_since_last or pattern is missing")
+    for key, shape in shapes.items():
+        value = state.get(key)
+        if key == "steering_to":
+            if not isinstance(value, list) or len(value) != robots:
+                raise fail(f"{key} must hold {robots} rows")
+            if any(
+                row is not None and (not isinstance(row, list) or len(row) != 2) for row in value
+            ):
+                raise fail(f"{key} rows must be [x, y] or null")
+            continue
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise fail(f"{key} is not an array of numbers") from None
+        if key in ("target_positions", "obstacle_positions") and array.size == 0:
+            continue
+        if array.ndim != len(shape) or any(
+            want is not None and have != want for have, want in zip(array.shape, shape, strict=True)
+        ):
+            raise fail(f"{key} has shape {array.shape}, expected {shape}")
+    pattern = state["pattern"]
+    if pattern is not None and (
+        not isinstance(pattern, list)
+        or not all(isinstance(p, dict) and "points" in p and "slots" in p for p in pattern)
+    ):
+        raise fail("pattern must be null or a list of {points, slots}")
+    return state
+
+
+def read_log(path: str | Path) -> RunLog:
+    """A run log, read as far as it is readable (unfinished and damaged logs too).
+
+    Raises ``InputError`` (one line) for a file that holds no ehgrn run: not MCAP, no
+    metadata, missing metadata keys, no readable state, or states of the wrong shape.
+    """
+    source = str(path)
+    records = read_records(path, topics=("/swarm/state",))
+    runs = [m for m in records.metadata if m.name == "ehgrn.run"]
+    if not runs:
+        raise InputError(source, "log", "holds no ehgrn run (metadata ehgrn.run missing)")
+    metadata = dict(runs[0].metadata)
+    for key in REQUIRED_METADATA:
+        if key not in metadata:
+            raise InputError(source, f"metadata.{key}", "is missing")
+    ends = [dict(m.metadata) for m in records.metadata if m.name == END_METADATA]
+    try:
+        scene = parse_scene(metadata["scene_text"], metadata.get("scene_source", source))
+        poses = np.asarray(json.loads(metadata["start_poses"]), dtype=float)
+    except InputError as error:
+        raise InputError(source, "metadata.scene_text", error.problem) from None
+    except (ValueError, TypeError, RecursionError):
+        raise InputError(source, "metadata.start_poses", "is not a list of poses") from None
+    if poses.shape != (scene.robot_count, 3):
+        raise InputError(
+            source,
+            "metadata.start_poses",
+            f"has shape {poses.shape}, expected ({scene.robot_count}, 3)",
+        )
+    states = []
+    for index, message in enumerate(records.messages):
+        try:
+            state = orjson.loads(message.data)
+        except orjson.JSONDecodeError:
+            raise InputError(source, f"/swarm/state[{index}]", "is not valid JSON") from None
+        states.append(_check_state(state, scene.robot_count, index, source))
+    if not states:
+        raise InputError(source, "log", "holds no readable /swarm/state message")
+    complete = bool(ends) and ends[-1].get("complete") == "true" and records.finished
+    return RunLog(metadata, states, scene, complete=complete)

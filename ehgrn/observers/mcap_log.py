@@ -16,6 +16,7 @@ and the versions of ehgrn and MuJoCo; the scene file is also attached.
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import time
 from pathlib import Path
@@ -34,6 +35,8 @@ _NUMPY = orjson.OPT_SERIALIZE_NUMPY
 CHUNK_SIZE = 256 * 1024  # bytes: a chunk closes every second or so of wall time
 FLUSH_EVERY = 2.0  # s of wall time
 GRID_CELL = 0.2  # m, the coarsest cell of the logged morphogen field
+ATTACH_SCENE_LIMIT = 1 << 20  # characters: a bigger scene is not attached a second time
+END_METADATA = "ehgrn.end"  # metadata written last: complete "true" / "false", sim_time (s)
 
 #: Schemas registered for the Foxglove channels. Foxglove knows these messages by name; the
 #: schema text only needs to say what JSON cannot: which strings are base64 bytes. The
@@ -158,11 +161,18 @@ class McapLogger:
                 "mujoco_version": mujoco.__version__,
             },
         )
-        self._writer.add_attachment(
-            0, 0, Path(scene_source).name or "scene.toml", "application/toml", scene_text.encode()
-        )
+        if len(scene_text) <= ATTACH_SCENE_LIMIT:  # a big scene is kept once, in the metadata
+            self._writer.add_attachment(
+                0,
+                0,
+                Path(scene_source).name or "scene.toml",
+                "application/toml",
+                scene_text.encode(),
+            )
+        self._stream.flush()  # the metadata reaches the disk before the first sample
         self._last_flush = time.monotonic()
         self._finished = False
+        self._failed = False
 
     def _channel(self, topic: str, name: str, schema: dict) -> int:
         schema_id = self._writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
@@ -176,9 +186,13 @@ class McapLogger:
 
     def _write(self, topic: str, at: float, message: dict) -> None:
         stamp = nanoseconds(at)
-        self._writer.add_message(
-            self._channels[topic], stamp, orjson.dumps(message, option=_NUMPY), stamp
-        )
+        try:
+            self._writer.add_message(
+                self._channels[topic], stamp, orjson.dumps(message, option=_NUMPY), stamp
+            )
+        except OSError as error:
+            self._failed = True  # a full disk: the file keeps its readable prefix
+            raise OSError(error.errno, error.strerror, str(self.path)) from None
 
     # Observer ----------------------------------------------------------------------------
     def start(self, simulation) -> None:
@@ -209,15 +223,35 @@ class McapLogger:
             self._write("/morphogen", sample.time, self._grid(sample))
         self._write("/swarm/state", sample.time, self._state(sample))
         if time.monotonic() - self._last_flush > FLUSH_EVERY:
-            self._stream.flush()
+            try:
+                self._stream.flush()
+            except OSError as error:
+                self._failed = True
+                raise OSError(error.errno, error.strerror, str(self.path)) from None
             self._last_flush = time.monotonic()
 
     def finish(self, simulation=None) -> None:
+        """Close the log: a record ``ehgrn.end`` says whether the run reached its duration
+        (``complete``), then the index. After a write failed (a full disk) the file is only
+        closed: what reached the disk is a readable prefix."""
         if self._finished:
             return
         self._finished = True
-        self._writer.finish()
-        self._stream.close()
+        if self._failed:
+            with contextlib.suppress(OSError):
+                self._stream.close()
+            return
+        complete = simulation is not None and (
+            simulation.time >= simulation.scene.duration - 0.5 / simulation.scene.rates.control
+        )
+        sim_time = simulation.time if simulation is not None else float("nan")
+        try:
+            self._writer.add_metadata(
+                END_METADATA, {"complete": str(complete).lower(), "sim_time": f"{sim_time:.9g}"}
+            )
+            self._writer.finish()
+        finally:
+            self._stream.close()
 
     # Messages ----------------------------------------------------------------------------
     def _entities(self, sample: Sample) -> list[dict]:

@@ -34,12 +34,16 @@ class MetricsObserver:
 
     def finish(self, simulation) -> None:
         scene = simulation.scene
+        if not self.rows:
+            return
+        complete = simulation.time >= scene.duration - 0.5 / scene.rates.control
         self.metrics = compute_metrics(
             self.rows,
             scene.name,
-            scene.duration,
+            scene.duration if complete else self.rows[-1].time,
             scene.requirement.d_min,
             scene.requirement.d_max,
             bool(scene.obstacles),
             getattr(simulation, "wall_time", None),
+            complete=complete,
         )

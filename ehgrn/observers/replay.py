@@ -84,7 +84,16 @@ def replay(
     video_path: str | Path | None = None,
     size: tuple[int, int] = SNAPSHOT_SIZE,
 ) -> list[Path]:
-    with Replayer(read_log(log_path), size) as replayer:
+    log = read_log(log_path)
+    end = float(log.states[-1]["time"])
+    beyond = [t for t in snapshot_times if t > end + 1e-6]
+    if beyond:
+        raise InputError(
+            str(log_path),
+            "--snapshots",
+            f"{beyond[0]:g} s is past the log's last state ({end:g} s)",
+        )
+    with Replayer(log, size) as replayer:
         written = [replayer.snapshot(time, snapshot_dir) for time in snapshot_times]
         if video_path:
             replayer.video(video_path)
