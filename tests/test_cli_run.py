@@ -1,3 +1,4 @@
+import json
 import mujoco
 import numpy as np
 import pytest
@@ -71,7 +72,7 @@ def test_snapshot_time_past_the_end_is_refused(write_scene, tmp_path, capsys):
     assert "--snapshots" in capsys.readouterr().err and not folder.exists()
 
 
-def test_a_physics_blow_up_exits_1_and_leaves_no_log_or_metrics(
+def test_a_physics_blow_up_exits_1_keeps_the_log_unfinished_and_writes_no_metrics(
     write_scene, tmp_path, monkeypatch, capsys
 ):
     def diverge(self):
@@ -84,4 +85,7 @@ def test_a_physics_blow_up_exits_1_and_leaves_no_log_or_metrics(
     )
     assert code == 1
     assert "diverged" in capsys.readouterr().err
-    assert not log.exists() and not metrics.exists()
+    assert not metrics.exists()
+    assert main(["metrics", str(log)]) == 0
+    recomputed = json.loads(capsys.readouterr().out)
+    assert recomputed["complete"] is False and recomputed["duration"] < 2.0

@@ -8,7 +8,8 @@ same seed gives the same result, resumed or not.
 
 from __future__ import annotations
 
-import pickle
+import json
+import math
 import platform
 import time
 from contextlib import nullcontext
@@ -20,9 +21,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn import __version__
+from ehgrn.errors import InputError, read_input
 from ehgrn.evolution.environments import TRAINING_SET, Environment
 from ehgrn.evolution.objective import ParallelObjective
-from ehgrn.outputs import atomic_path, write_json
+from ehgrn.outputs import write_json
 from ehgrn.upper.genome import LOWER_BOUNDS, UPPER_BOUNDS, genome_from_vector
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions, describe, option
 
@@ -61,6 +63,7 @@ class EvolutionState:
     best_vector: NDArray | None = None
     best_fitness: float = float("inf")
     elapsed: float = 0.0
+    scores: list[list[float]] = field(default_factory=list)  # every generation's fitnesses
 
 
 def _new_state(options: EvolutionOptions) -> EvolutionState:
@@ -90,13 +93,112 @@ def _new_state(options: EvolutionOptions) -> EvolutionState:
     return EvolutionState(options, strategy)
 
 
+CHECKPOINT_VERSION = 1
+
+
 def save_checkpoint(state: EvolutionState, path: str | Path) -> None:
-    with atomic_path(path) as temporary:
-        temporary.write_bytes(pickle.dumps(state))
+    """A versioned JSON checkpoint (no pickle): settings, every generation's fitnesses and
+    what was found. pycma's state is rebuilt on resume by replaying the same seeded samples
+    and fitnesses (``load_checkpoint``), which gives exactly the uninterrupted run."""
+    mean = state.strategy.mean
+    write_json(
+        path,
+        {
+            "format": "ehgrn.evolution.checkpoint",
+            "format_version": CHECKPOINT_VERSION,
+            "options": asdict(state.options),
+            "generation": state.generation,
+            "scores": state.scores,
+            "history": state.history,
+            "best_vector": None if state.best_vector is None else state.best_vector.tolist(),
+            "best_fitness": state.best_fitness if math.isfinite(state.best_fitness) else None,
+            "elapsed": state.elapsed,
+            "mean": [float(v) for v in mean],
+            "sigma": float(state.strategy.sigma),
+            "versions": {"cma": cma.__version__, "numpy": np.__version__},
+        },
+    )
+
+
+def _numbers(value: object, count: int | None, source: str, name: str) -> list[float]:
+    if not isinstance(value, list) or (count is not None and len(value) != count):
+        raise InputError(source, name, f"must be a list of {count or 'some'} numbers")
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, int | float) or not math.isfinite(item):
+            raise InputError(source, name, f"holds {item!r}, not a finite number")
+    return [float(item) for item in value]
+
+
+def _options(value: object, source: str) -> EvolutionOptions:
+    defaults = asdict(EvolutionOptions())
+    if not isinstance(value, dict) or set(value) != set(defaults):
+        raise InputError(source, "options", f"must hold exactly {sorted(defaults)}")
+    for key, default in defaults.items():
+        item = value[key]
+        if isinstance(item, bool) or not isinstance(item, type(default) | int):
+            raise InputError(source, f"options.{key}", f"must be a {type(default).__name__}")
+        if not math.isfinite(item) or item <= 0 and key != "seed" or item < 0:
+            raise InputError(source, f"options.{key}", f"is out of range: {item!r}")
+    if value["parents"] > value["popsize"]:
+        raise InputError(source, "options.parents", "exceeds options.popsize")
+    return EvolutionOptions(**value)
 
 
 def load_checkpoint(path: str | Path) -> EvolutionState:
-    return pickle.loads(Path(path).read_bytes())
+    """Read and validate a checkpoint, then rebuild pycma's state by replaying it.
+
+    Any problem is an ``InputError`` naming the file and the field (exit 2).
+    """
+    source = str(path)
+    text = read_input(path, "checkpoint")
+    try:
+        data = json.loads(text)
+    except (json.JSONDecodeError, RecursionError):
+        raise InputError(source, "checkpoint", "is not valid JSON") from None
+    if not isinstance(data, dict) or data.get("format") != "ehgrn.evolution.checkpoint":
+        raise InputError(source, "format", "is not an ehgrn evolution checkpoint")
+    version = data.get("format_version")
+    if isinstance(version, bool) or version != CHECKPOINT_VERSION:
+        raise InputError(source, "format_version", f"must be {CHECKPOINT_VERSION}, got {version!r}")
+    options = _options(data.get("options"), source)
+    generation = data.get("generation")
+    if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
+        raise InputError(source, "generation", f"must be an integer >= 0, got {generation!r}")
+    scores = data.get("scores")
+    history = data.get("history")
+    if not isinstance(scores, list) or len(scores) != generation:
+        raise InputError(source, "scores", f"must hold {generation} generations")
+    if not isinstance(history, list) or len(history) != generation:
+        raise InputError(source, "history", f"must hold {generation} generations")
+    if not all(isinstance(entry, dict) for entry in history):
+        raise InputError(source, "history", "must be a list of objects")
+    scores = [
+        _numbers(row, options.popsize, source, f"scores[{index}]")
+        for index, row in enumerate(scores)
+    ]
+    best = data.get("best_vector")
+    best_vector = (
+        None if best is None else np.array(_numbers(best, len(LOWER_BOUNDS), source, "best_vector"))
+    )
+    best_fitness = data.get("best_fitness")
+    if best_fitness is None:
+        best_fitness = float("inf")
+    best_fitness = _numbers([best_fitness], 1, source, "best_fitness")[0]
+    elapsed = _numbers([data.get("elapsed")], 1, source, "elapsed")[0]
+    if generation and best_vector is None:
+        raise InputError(source, "best_vector", "is missing")
+    state = _new_state(options)
+    for row in scores:  # the same seeded samples, told the same fitnesses
+        candidates = np.array(state.strategy.ask())
+        state.strategy.tell(list(candidates), row)
+    mean = _numbers(data.get("mean"), len(LOWER_BOUNDS), source, "mean")
+    if not np.array_equal(np.asarray(state.strategy.mean, dtype=float), np.array(mean)):
+        raise InputError(
+            source, "mean", "does not match the replayed run (another cma or numpy version?)"
+        )
+    state.generation, state.scores, state.history = generation, scores, history
+    state.best_vector, state.best_fitness, state.elapsed = best_vector, best_fitness, elapsed
+    return state
 
 
 def evolve(
@@ -136,6 +238,7 @@ def evolve(
             candidates = np.array(state.strategy.ask())
             scores = objective(candidates)
             state.strategy.tell(list(candidates), scores.tolist())
+            state.scores.append([float(v) for v in scores])
             best = int(np.argmin(scores))
             if scores[best] < state.best_fitness:
                 state.best_fitness = float(scores[best])

@@ -46,6 +46,20 @@ class Observer(Protocol):
     def finish(self, simulation: Simulation) -> None: ...
 
 
+#: Blow-up rule: a robot faster than this many times max(speed cap, fastest obstacle).
+SPEED_LIMIT_FACTOR = 3.0
+#: Blow-up rule: robots overlapping by more than this fraction of the body radius.
+PENETRATION_LIMIT = 0.5
+
+
+def _path_speed(trajectory) -> float:
+    """Fastest speed (m/s) along a piecewise-linear path (0 for a point that holds still)."""
+    if len(trajectory.times) < 2:
+        return 0.0
+    steps = np.hypot(*np.diff(trajectory.points, axis=0).T) / np.diff(trajectory.times)
+    return float(steps.max())
+
+
 #: Samples keep 10 micrometres (and 1e-5 rad, m/s): far below what the physics resolves.
 SAMPLE_DECIMALS = 5
 
@@ -197,11 +211,37 @@ class Simulation:
         self._observe_window()
 
     def _check_physics(self) -> None:
+        """Stop a run whose physics went wrong rather than log a silent wrong result.
+
+        Diverged: a NaN, a MuJoCo instability warning, a robot faster than
+        ``SPEED_LIMIT_FACTOR`` x the larger of the speed cap and the fastest obstacle (which
+        may shove it), or two robots inside each other (a contact deeper than
+        ``PENETRATION_LIMIT`` x the body radius).
+        """
         bad = sum(self.data.warning[kind].number for kind in _INSTABILITY_WARNINGS)
+        problem = None
         if bad or not np.all(np.isfinite(self.data.qpos)):
+            problem = "NaN or MuJoCo instability warning"
+        else:
+            if not hasattr(self, "_speed_limit"):
+                fastest = max(
+                    [_path_speed(o.trajectory) for o in self.scene.obstacles], default=0.0
+                )
+                self._speed_limit = SPEED_LIMIT_FACTOR * max(self.scene.max_speed, fastest)
+            speed = float(self.planar_speeds().max(initial=0.0))
+            contacts = self.data.contact[: self.data.ncon]
+            robots = (self._shell_to_robot[contacts.geom1] >= 0) & (
+                self._shell_to_robot[contacts.geom2] >= 0
+            )
+            depth = float(-contacts.dist[robots].min(initial=0.0))
+            if speed > self._speed_limit:
+                problem = f"a robot at {speed:.3g} m/s, past {self._speed_limit:.3g} m/s"
+            elif depth > PENETRATION_LIMIT * BODY_RADIUS:
+                problem = f"two robots {1000 * depth:.1f} mm inside each other"
+        if problem:
             raise SimulationError(
                 f"{self.scene.source}: physics diverged at t = {self.time:.3f} s "
-                "(NaN or MuJoCo instability warning); no result was written"
+                f"({problem}); the log, if any, is finished as far as it got"
             )
 
     def _observe_window(self) -> None:
