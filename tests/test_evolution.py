@@ -5,6 +5,7 @@ import sys
 import numpy as np
 import pytest
 
+from ehgrn.cli import main
 from ehgrn.evolution.cmaes import EvolutionOptions, evolve, result_record
 from ehgrn.evolution.environments import HELD_OUT_SET, TRAINING_SET
 from ehgrn.evolution.objective import Objective
@@ -66,9 +67,38 @@ def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
 
     with pytest.raises(Stop):
         evolve(SMALL, checkpoint, on_generation=stop_after_three)
+    assert json.loads(checkpoint.read_text())["generation"] == 3  # data, not a pickle
     resumed = evolve(SMALL, checkpoint, resume=True)
     assert resumed.generation == 6
     assert np.array_equal(resumed.best_vector, whole.best_vector)
+    assert np.array_equal(resumed.strategy.mean, whole.strategy.mean)
+    assert resumed.strategy.sigma == whole.strategy.sigma
+    assert np.array_equal(resumed.strategy.C, whole.strategy.C)
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        lambda d: b"\x80\x04\x95" + d[3:],  # a pickle header
+        lambda d: d[: len(d) // 2],
+        lambda d: d.replace(b'"format_version": 1', b'"format_version": true'),
+        lambda d: d.replace(b'"generation": 2', b'"generation": 5'),
+        lambda d: d.replace(b'"popsize": 6', b'"popsize": -6'),
+    ],
+)
+def test_a_damaged_checkpoint_is_refused_in_one_line(tmp_path, damage, capsys):
+    out = tmp_path / "evolved.json"
+    arguments = ["evolve", "--generations", "2", "--popsize", "6", "--parents", "3"]
+    arguments += ["--workers", "1", "--out", str(out)]
+    assert main(arguments) == 0
+    checkpoint = tmp_path / "evolved.json.checkpoint"
+    checkpoint.write_bytes(damage(checkpoint.read_bytes()))
+    out.unlink()
+    capsys.readouterr()
+    assert main([*arguments[:2], "3", *arguments[3:], "--resume"]) == 2
+    error = capsys.readouterr().err
+    assert len(error.strip().splitlines()) == 1 and "checkpoint" in error
+    assert not out.exists()
 
 
 def test_saved_result_loads_back_with_the_same_fitness(tmp_path):
@@ -167,13 +197,14 @@ def test_ctrl_c_keeps_the_best_genome_and_the_run_resumes(tmp_path):
         str(out),
     ]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while not checkpoint.exists() and time.monotonic() < deadline:
-        time.sleep(0.1)
-    time.sleep(0.5)
+    deadline = time.monotonic() + 600  # generous: the state is waited for, not a time
+    while not checkpoint.exists() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert checkpoint.exists(), "no generation finished"
     process.send_signal(signal.SIGINT)
-    process.communicate(timeout=60)
-    assert process.returncode == 130
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert b"Traceback" not in stderr and len(stderr.decode().strip().splitlines()) == 1
     interrupted = json.loads(out.read_text())
     assert interrupted["interrupted"] and 1 <= interrupted["generations_run"] < 400
     load_genome(out)
