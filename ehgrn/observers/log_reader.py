@@ -294,5 +294,5 @@ def read_log(path: str | Path) -> RunLog:
         states.append(_check_state(state, scene.robot_count, index, source))
     if not states:
         raise InputError(source, "log", "holds no readable /swarm/state message")
-    complete = bool(ends) and ends[-1].get("complete") == "true" and records.finished
+    complete = bool(ends) and ends[-1].get("complete") == "true"  # the run reached its end
     return RunLog(metadata, states, scene, complete=complete)
