@@ -1,4 +1,5 @@
 import json
+
 import mujoco
 import numpy as np
 import pytest
