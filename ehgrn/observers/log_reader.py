@@ -14,6 +14,7 @@ from mcap.reader import make_reader
 
 from ehgrn.errors import InputError
 from ehgrn.metrics import MetricSample, compute_metrics
+from ehgrn.observers.channels import STATE
 from ehgrn.observers.overlay import Overlay
 from ehgrn.scene import Scene, parse_scene
 
@@ -106,13 +107,13 @@ def read_log(path: str | Path) -> RunLog:
             for record in reader.iter_metadata():
                 if record.name == "ehgrn.run":
                     metadata = dict(record.metadata)
-            for _schema, _channel, message in reader.iter_messages(topics=["/swarm/state"]):
+            for _schema, _channel, message in reader.iter_messages(topics=[STATE.topic]):
                 states.append(orjson.loads(message.data))
     except FileNotFoundError:
         raise InputError(source, "log", "does not exist") from None
     except (McapError, ValueError, KeyError, OSError) as error:
         raise InputError(source, "log", f"is not a readable ehgrn MCAP log ({error})") from None
     if not metadata or not states:
-        raise InputError(source, "log", "holds no ehgrn run (metadata or /swarm/state missing)")
+        raise InputError(source, "log", f"holds no ehgrn run (metadata or {STATE.topic} missing)")
     scene = parse_scene(metadata["scene_text"], metadata.get("scene_source", source))
     return RunLog(metadata, states, scene)
