@@ -64,6 +64,27 @@ def tracking_error(sample: MetricSample) -> float:
     )
 
 
+def sample_metrics(sample: MetricSample, d_min: float, d_max: float) -> dict:
+    """The run's metrics at one sample, for plotting them over time (the ``/metrics``
+    channel): the same functions as ``compute_metrics``, on this sample alone. A metric
+    added later adds its per-sample value here. NaN becomes ``None`` (JSON has no NaN)."""
+    gaps = largest_gaps(sample.positions, sample.target_positions, 2 * d_max)
+    error = tracking_error(sample)
+    return {
+        "time": float(sample.time),
+        "entrapment_ratio": entrapped_fraction(
+            sample.positions, sample.target_positions, d_min, d_max
+        ),
+        "max_gap_deg": float(gaps.max()),
+        "caged": bool(np.all(gaps < 90.0)),
+        "tracking_error": error if np.isfinite(error) else None,
+        "min_obstacle_clearance": sample.min_clearance_since_last,
+        "pattern_count": int(sample.pattern_count),
+        "robot_contacts": int(sample.new_robot_contacts),
+        "max_speed": float(sample.max_speed_since_last),
+    }
+
+
 def compute_metrics(
     samples: Sequence[MetricSample],
     scene_name: str,

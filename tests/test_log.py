@@ -127,7 +127,7 @@ def test_an_independent_reader_reads_the_file_with_crc_checks(logged_run, node_r
         text=True,
     ).stdout
     topics = json.loads(printed)["topics"]
-    assert topics == {"/tf": 41, "/scene": 41, "/swarm/state": 41, "/morphogen": 8}
+    assert topics == {"/tf": 41, "/scene": 41, "/swarm/state": 41, "/morphogen": 8, "/metrics": 41}
 
 
 def test_metrics_from_the_log_equal_the_runs(logged_run):
@@ -136,6 +136,34 @@ def test_metrics_from_the_log_equal_the_runs(logged_run):
     for key in ("wall_time", "real_time_factor"):
         metrics = {k: v for k, v in metrics.items() if k != key}
     assert again == metrics
+
+
+def test_the_metrics_channel_plots_the_runs_metrics_over_time(logged_run):
+    folder, metrics = logged_run
+    messages = [m for m in _messages(folder / "run.mcap") if m[0] == "/metrics"]
+    assert [name for _, name, _, _ in messages] == ["ehgrn.Metrics"] * 41
+    assert [stamp for _, _, stamp, _ in messages] == [
+        stamp for topic, _, stamp, _ in _messages(folder / "run.mcap") if topic == "/tf"
+    ]
+    rows = [data for _, _, _, data in messages]
+    for row in rows:
+        assert {"entrapment_ratio", "max_gap_deg", "tracking_error", "pattern_count"} <= set(row)
+        assert {"min_obstacle_clearance"} <= set(row)
+    final = [row for row in rows if row["time"] >= 0.75 * 4.0 - 1e-9]
+    assert np.mean([row["entrapment_ratio"] for row in final]) == pytest.approx(
+        metrics["entrapment_ratio"]
+    )
+    assert np.nanmean(
+        [np.nan if row["tracking_error"] is None else row["tracking_error"] for row in final]
+    ) == pytest.approx(metrics["tracking_error"])
+    assert rows[-1]["max_gap_deg"] == pytest.approx(metrics["max_gap_deg"])
+    assert rows[-1]["pattern_count"] == metrics["pattern_count"]
+    clearances = [row["min_obstacle_clearance"] for row in rows]
+    assert min(c for c in clearances if c is not None) == pytest.approx(
+        metrics["min_obstacle_clearance"]
+    )
+    assert max(row["max_speed"] for row in rows) == pytest.approx(metrics["max_speed"])
+    assert sum(row["robot_contacts"] for row in rows) == metrics["robot_collisions"]
 
 
 def test_replay_snapshots_match_the_runs(logged_run, tmp_path):

@@ -9,7 +9,8 @@ a log and a live run alike. Message times are sim time in integer nanoseconds.
 - ``/morphogen`` foxglove.Grid: the morphogen field M (cells of at most 0.2 m), when the
   upper layer regenerates;
 - ``/swarm/state`` ehgrn.SwarmState: per-robot lower-layer state (G, P, role, slot) and the
-  bookkeeping that metrics need, so that ``ehgrn metrics`` recomputes them from the log.
+  bookkeeping that metrics need, so that ``ehgrn metrics`` recomputes them from the log;
+- ``/metrics`` ehgrn.Metrics: the run's metrics at each sample, for Foxglove's Plot panel.
 
 An encoder turns a ``Sample`` into one message (a dict of JSON values and numpy arrays, which
 orjson writes) or ``None`` when the channel has nothing to say at that sample.
@@ -26,6 +27,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import orjson
 
+from ehgrn.metrics import sample_metrics
+from ehgrn.observers.metrics_observer import metric_row
 from ehgrn.samples import Sample
 from ehgrn.sim.arena import BODY_HEIGHT, BODY_RADIUS
 
@@ -300,10 +303,58 @@ SCENE = ChannelSpec("/scene", "foxglove.SceneUpdate", SCENE_SCHEMA, encode_scene
 MORPHOGEN = ChannelSpec("/morphogen", "foxglove.Grid", GRID_SCHEMA, encode_grid)
 STATE = ChannelSpec("/swarm/state", "ehgrn.SwarmState", STATE_SCHEMA, encode_state)
 
-#: Every channel of a run, in the order their messages are written at each sample.
+_NUMBER_OR_NULL = {"type": ["number", "null"]}
+METRICS_SCHEMA = {
+    "title": "ehgrn.Metrics",
+    "description": "the run's metrics at each logged sample (ehgrn.metrics.sample_metrics)",
+    "type": "object",
+    "properties": {
+        "time": {"type": "number", "description": "sim time (s)"},
+        "entrapment_ratio": {
+            "type": "number",
+            "description": "fraction of robots whose nearest target lies in [d_min, d_max]",
+        },
+        "max_gap_deg": {
+            "type": "number",
+            "description": "over targets, the largest angular gap (deg) of robots within 2 d_max",
+        },
+        "caged": {"type": "boolean", "description": "every target's largest gap below 90 deg"},
+        "tracking_error": {
+            **_NUMBER_OR_NULL,
+            "description": "mean distance (m) of the robots to their slots; null: none steer",
+        },
+        "min_obstacle_clearance": {
+            **_NUMBER_OR_NULL,
+            "description": "smallest robot-obstacle surface distance (m) since the last sample",
+        },
+        "pattern_count": {"type": "integer", "description": "distinct patterns held"},
+        "robot_contacts": {
+            "type": "integer",
+            "description": "robot-robot contacts begun since the last sample",
+        },
+        "max_speed": {
+            "type": "number",
+            "description": "largest planar robot speed (m/s) since the last sample",
+        },
+    },
+    "additionalProperties": {"type": ["number", "boolean", "null"]},
+}
+
+
+def metrics_channel(d_min: float, d_max: float) -> ChannelSpec:
+    """``/metrics``: the run's metrics over time, for Foxglove's Plot panel."""
+
+    def encode(sample: Sample) -> dict:
+        return sample_metrics(metric_row(sample), d_min, d_max)
+
+    return ChannelSpec("/metrics", "ehgrn.Metrics", METRICS_SCHEMA, encode)
+
+
+#: The channels that need nothing from the scene (``run_channels`` adds ``/metrics``).
 CHANNELS: tuple[ChannelSpec, ...] = (TRANSFORMS, SCENE, MORPHOGEN, STATE)
 
 
 def run_channels(scene: Scene) -> tuple[ChannelSpec, ...]:
     """Every channel of a run of ``scene``, in the order they are written at each sample."""
-    return CHANNELS
+    requirement = scene.requirement
+    return (*CHANNELS, metrics_channel(requirement.d_min, requirement.d_max))
