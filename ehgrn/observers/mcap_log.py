@@ -9,6 +9,7 @@ and the versions of ehgrn and MuJoCo; the scene file is also attached.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from collections.abc import Sequence
@@ -25,6 +26,8 @@ from ehgrn.samples import Sample
 
 CHUNK_SIZE = 256 * 1024  # bytes: a chunk closes every second or so of wall time
 FLUSH_EVERY = 2.0  # s of wall time
+ATTACH_SCENE_LIMIT = 1 << 20  # characters: a bigger scene is not attached a second time
+END_METADATA = "ehgrn.end"  # metadata written last: complete "true" / "false", sim_time (s)
 
 
 class McapLogger:
@@ -64,10 +67,17 @@ class McapLogger:
                 "mujoco_version": mujoco.__version__,
             },
         )
-        self._writer.add_attachment(
-            0, 0, Path(scene_source).name or "scene.toml", "application/toml", scene_text.encode()
-        )
+        if len(scene_text) <= ATTACH_SCENE_LIMIT:  # a big scene is kept once, in the metadata
+            self._writer.add_attachment(
+                0,
+                0,
+                Path(scene_source).name or "scene.toml",
+                "application/toml",
+                scene_text.encode(),
+            )
+        self._stream.flush()  # the metadata reaches the disk before the first sample
         self._last_flush = time.monotonic()
+        self._failed = False
         self._finished = False
 
     def _channel(self, spec: ChannelSpec) -> int:
@@ -86,17 +96,37 @@ class McapLogger:
 
     def sample(self, sample: Sample) -> None:
         stamp = nanoseconds(sample.time)
-        for spec, channel_id in self._channels:
-            message = spec.encode(sample)
-            if message is not None:
-                self._writer.add_message(channel_id, stamp, message_bytes(message), stamp)
-        if time.monotonic() - self._last_flush > FLUSH_EVERY:
-            self._stream.flush()
-            self._last_flush = time.monotonic()
+        try:
+            for spec, channel_id in self._channels:
+                message = spec.encode(sample)
+                if message is not None:
+                    self._writer.add_message(channel_id, stamp, message_bytes(message), stamp)
+            if time.monotonic() - self._last_flush > FLUSH_EVERY:
+                self._stream.flush()
+                self._last_flush = time.monotonic()
+        except OSError as error:
+            self._failed = True  # a full disk: the file keeps its readable prefix
+            raise OSError(error.errno, error.strerror, str(self.path)) from None
 
     def finish(self, simulation=None) -> None:
+        """Close the log: a record ``ehgrn.end`` says whether the run reached its duration
+        (``complete``), then the index. After a write failed (a full disk) the file is only
+        closed: what reached the disk is a readable prefix."""
         if self._finished:
             return
         self._finished = True
-        self._writer.finish()
-        self._stream.close()
+        if self._failed:
+            with contextlib.suppress(OSError):
+                self._stream.close()
+            return
+        complete = simulation is not None and (
+            simulation.time >= simulation.scene.duration - 0.5 / simulation.scene.rates.control
+        )
+        sim_time = simulation.time if simulation is not None else float("nan")
+        try:
+            self._writer.add_metadata(
+                END_METADATA, {"complete": str(complete).lower(), "sim_time": f"{sim_time:.9g}"}
+            )
+            self._writer.finish()
+        finally:
+            self._stream.close()
