@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from ehgrn.geometry import pairwise_distances
 
@@ -31,6 +32,8 @@ class MetricSample:
     new_robot_contacts: int
     max_speed_since_last: float
     min_clearance_since_last: float | None
+    #: slots (m) of each held pattern, on samples after a regeneration (else None)
+    pattern_slots: tuple[NDArray, ...] | None = None
 
 
 def entrapped_fraction(positions: NDArray, targets: NDArray, d_min: float, d_max: float) -> float:
@@ -52,6 +55,19 @@ def largest_gaps(positions: NDArray, targets: NDArray, radius: float) -> NDArray
         steps = np.diff(np.concatenate([angles, [angles[0] + 360.0]]))
         gaps.append(float(steps.max()))
     return np.array(gaps)
+
+
+def min_slot_spacing(samples: Sequence[MetricSample]) -> float | None:
+    """Over the run: smallest distance (m) between two slots of the same pattern (None if no
+    pattern ever had two slots). A KD-tree per pattern, no slot x slot table."""
+    spacings = [
+        float(cKDTree(slots).query(slots, k=2)[0][:, 1].min())
+        for sample in samples
+        if sample.pattern_slots is not None
+        for slots in sample.pattern_slots
+        if len(slots) >= 2
+    ]
+    return min(spacings) if spacings else None
 
 
 def tracking_error(sample: MetricSample) -> float:
@@ -111,6 +127,7 @@ def compute_metrics(
             float(np.nanmean(errors[final])) if np.isfinite(errors[final]).any() else None
         ),
         "convergence_time": convergence,
+        "min_slot_spacing": min_slot_spacing(samples),
         "gap_deg_per_target": [float(g) for g in gaps],
         "time_in_band": float(np.mean(in_band)),
         "samples": len(samples),

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn.errors import InputError, read_input
+from ehgrn.upper.grid import check_grid
 from ehgrn.upper.options import PatternRequirement
 
 
@@ -350,6 +351,8 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         failures.append(Failure(time, tuple(robots)))
         fields.finish()
     root.finish()
+    # Upper layer: refuse target layouts whose grid would be too large (ehgrn.upper.grid).
+    check_grid(_target_layouts(tuple(targets), duration), requirement, source=source)
     return Scene(
         name=name,
         duration=duration,
@@ -372,6 +375,13 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         source=source,
         text=text,
     )
+
+
+def _target_layouts(targets: tuple[Trajectory, ...], duration: float) -> NDArray:
+    """Target positions (S, T, 2) at every path vertex within the run and 64 even times."""
+    vertices = np.concatenate([t.times for t in targets])
+    times = np.union1d(np.linspace(0.0, duration, 65), vertices[vertices <= duration])
+    return np.array([[t.at(time) for t in targets] for time in times], dtype=float)
 
 
 def _check_rates(rates: Rates, source: str) -> None:

@@ -104,12 +104,15 @@ def test_equation_seven_against_a_hand_computed_case():
     assert population[2] == NO_CANDIDATE_FITNESS
 
 
-def test_a_flat_field_has_no_candidate_and_gives_an_empty_pattern():
+def test_a_flat_field_has_no_candidate_and_gives_the_scene_ring():
     assert not candidate_mask(np.full(100, 0.3), 0.9).any()
     flat = UpperLayerOptions(slope=0.0)  # every sigmoid is 1/2 everywhere
     result = generate_patterns([[0, 0]], [], PAPER, 20, options=flat)
-    assert result.patterns == [] and len(result.candidate_points) == 0
-    assert result.fitness == NO_CANDIDATE_FITNESS and len(result.slots) == 0
+    assert len(result.candidate_points) == 0 and result.fitness == NO_CANDIDATE_FITNESS
+    assert result.clusters[0].degenerate
+    (pattern,) = result.patterns
+    assert pattern.closed and len(pattern.slots) == 20
+    assert np.hypot(*pattern.slots.T) == pytest.approx(PatternRequirement().d_min, abs=1e-6)
 
 
 def test_a_single_candidate_point_gives_no_curve_and_no_crash():

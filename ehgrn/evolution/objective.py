@@ -1,8 +1,9 @@
 """Eq. 7 averaged over environments, for a whole population at once.
 
-Per environment the grid, the protein fields and the per-cell terms of Eq. 7 do not depend
-on the genome, so they are computed once; a generation is then one morphogen evaluation of
-shape (population, cells) per environment, in float32, and a masked matrix product.
+Per environment (and per cluster of its targets, as ``generate_patterns`` does) the grid, the
+protein fields and the per-cell terms of Eq. 7 do not depend on the genome, so they are
+computed once; a generation is then one morphogen evaluation of shape (population, cells) per
+cluster, in float32, and a masked matrix product.
 """
 
 from __future__ import annotations
@@ -15,17 +16,18 @@ from numpy.typing import NDArray
 
 from ehgrn.evolution.environments import Environment
 from ehgrn.upper.candidates import candidate_mask
-from ehgrn.upper.fitness import fitness_of_masks, point_costs
+from ehgrn.upper.fitness import NO_CANDIDATE_FITNESS, point_costs
 from ehgrn.upper.genome import decode
+from ehgrn.upper.grid import SceneScale, cluster_grid, nearby_obstacles, target_clusters
 from ehgrn.upper.morphogen import morphogen_steady
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-from ehgrn.upper.proteins import Grid, protein_field
+from ehgrn.upper.proteins import protein_field
 
 MEMBERS_PER_PASS = 8
 
 
 @dataclass(frozen=True)
-class PreparedEnvironment:
+class PreparedCluster:
     target_protein: NDArray
     obstacle_protein: NDArray
     target_term: NDArray
@@ -34,17 +36,26 @@ class PreparedEnvironment:
 
 def prepare(
     environment: Environment, options: UpperLayerOptions, requirement: PatternRequirement
-) -> PreparedEnvironment:
+) -> list[PreparedCluster]:
+    """Per cluster of targets, the same grid and fields as ``generate_patterns`` uses; Eq. 7's
+    terms still average over every target and obstacle of the environment."""
     targets, obstacles = environment.target_array, environment.obstacle_array
-    grid = Grid.covering(np.vstack([targets, obstacles]), options.margin, options.resolution)
-    cells = grid.cell_centres()
-    target_term, obstacle_term = point_costs(cells, targets, obstacles, requirement)
-    return PreparedEnvironment(
-        protein_field(cells, targets, options.protein_sigma).astype(np.float32),
-        protein_field(cells, obstacles, options.protein_sigma).astype(np.float32),
-        target_term,
-        obstacle_term,
-    )
+    scale = SceneScale.of(requirement, options)
+    prepared = []
+    for members in target_clusters(targets, scale.linkage(requirement)):
+        grid = cluster_grid(targets[members], scale)
+        cells = grid.cell_centres()
+        near = obstacles[nearby_obstacles(obstacles, grid, scale)]
+        target_term, obstacle_term = point_costs(cells, targets, obstacles, requirement)
+        prepared.append(
+            PreparedCluster(
+                protein_field(cells, targets[members], scale.target_sigma).astype(np.float32),
+                protein_field(cells, near, scale.obstacle_sigma).astype(np.float32),
+                target_term,
+                obstacle_term,
+            )
+        )
+    return prepared
 
 
 class Objective:
@@ -67,17 +78,24 @@ class Objective:
         result = np.empty((len(theta), len(self.prepared)))
         for start in range(0, len(theta), MEMBERS_PER_PASS):
             part = slice(start, start + MEMBERS_PER_PASS)
-            for column, env in enumerate(self.prepared):
-                morphogen = morphogen_steady(
-                    env.target_protein,
-                    env.obstacle_protein,
-                    theta[part],
-                    regulation[part],
-                    logic[part],
-                    self.options.slope,
-                )
-                masks = candidate_mask(morphogen, self.options.candidate_fraction)
-                result[part, column] = fitness_of_masks(masks, env.target_term, env.obstacle_term)
+            for column, clusters in enumerate(self.prepared):
+                totals, counts = 0.0, 0
+                for cluster in clusters:
+                    morphogen = morphogen_steady(
+                        cluster.target_protein,
+                        cluster.obstacle_protein,
+                        theta[part],
+                        regulation[part],
+                        logic[part],
+                        self.options.slope,
+                    )
+                    masks = candidate_mask(morphogen, self.options.candidate_fraction)
+                    totals = totals + masks @ (cluster.target_term + cluster.obstacle_term)
+                    counts = counts + masks.sum(axis=-1)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    result[part, column] = np.where(
+                        counts > 0, totals / np.maximum(counts, 1), NO_CANDIDATE_FITNESS
+                    )
         return result
 
     def __call__(self, vectors: NDArray) -> NDArray:

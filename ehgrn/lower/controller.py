@@ -9,7 +9,7 @@ The controller knows nothing of MuJoCo; only the simulator fills ``Sensing``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,7 +23,7 @@ from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.lower.slots import nearest_slots
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-from ehgrn.upper.pattern import Pattern, PatternField, generate_patterns
+from ehgrn.upper.pattern import ClusterCache, Pattern, PatternField, generate_patterns
 
 NO_PATTERN = -1
 
@@ -91,7 +91,10 @@ class SwarmController:
         self.genome = genome
         self.settings = settings
         self.requirement = requirement or PatternRequirement()
-        self.upper_options = upper_options or UpperLayerOptions()
+        # Slots of one pattern stay r_n apart: the neighbour term and the pull agree there.
+        self.upper_options = replace(
+            upper_options or UpperLayerOptions(), slot_spacing=settings.neighbourhood_radius
+        )
         self.lower_options = lower_options or LowerLayerOptions()
         self.reset(np.random.default_rng(0))
 
@@ -111,6 +114,7 @@ class SwarmController:
         self._next_pattern = 0
         self.regenerations = 0
         self._cache: dict[bytes, int] = {}
+        self._clusters = ClusterCache()
 
     # Upper layer -------------------------------------------------------------------------
     def update_patterns(self, sensing: Sensing) -> None:
@@ -179,7 +183,13 @@ class SwarmController:
             index = self._next_pattern
             self._next_pattern += 1
             field = generate_patterns(
-                targets, obstacles, self.genome, swarm_size, self.upper_options, self.requirement
+                targets,
+                obstacles,
+                self.genome,
+                swarm_size,
+                self.upper_options,
+                self.requirement,
+                cache=self._clusters,
             )
             self.patterns[index] = field
             self.pattern_targets[index] = [

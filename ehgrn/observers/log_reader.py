@@ -46,6 +46,13 @@ class RunLog:
                 new_robot_contacts=state["new_robot_contacts"],
                 max_speed_since_last=state["max_speed_since_last"],
                 min_clearance_since_last=state["min_clearance_since_last"],
+                pattern_slots=(
+                    tuple(
+                        np.array(p["slots"], dtype=float).reshape(-1, 2) for p in state["pattern"]
+                    )
+                    if state.get("pattern") is not None
+                    else None
+                ),
             )
             for state in self.states
         ]

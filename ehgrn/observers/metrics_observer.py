@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ehgrn.metrics import MetricSample, compute_metrics
 from ehgrn.samples import Sample
 
@@ -18,6 +20,12 @@ def metric_row(sample: Sample) -> MetricSample:
         new_robot_contacts=sample.new_robot_contacts,
         max_speed_since_last=sample.max_speed_since_last,
         min_clearance_since_last=sample.min_clearance_since_last,
+        pattern_slots=(
+            # rounded as the log keeps them, so that log and run metrics agree
+            tuple(np.round(p.slots, 4) for p in sample.curves)
+            if sample.curves is not None
+            else None
+        ),
     )
 
 

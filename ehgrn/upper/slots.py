@@ -4,14 +4,28 @@ The paper segments u uniformly. Here each curve is segmented uniformly in arc le
 instead (u is not proportional to length on a fitted NURBS, and even spacing is what
 entrapment needs), and the swarm is shared among curves in proportion to their length
 (the paper's "half each" for two equal curves is the special case).
+
+Slots of one pattern are never closer than a minimum spacing (the lower layer's r_n by
+default): a curve too short for its robots gets further rings, each the previous one offset
+outward by the spacing, and its robots are shared among the rings in proportion to length,
+within each ring's capacity. Slots are never packed.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
-from ehgrn.upper.nurbs import PatternCurve
+from ehgrn.upper.nurbs import PatternCurve, fit_curve
+from ehgrn.upper.options import UpperLayerOptions
+
+#: Arc spacing per unit of the wanted chord spacing: chords on a curved ring are shorter.
+ARC_PER_CHORD = 1.05
+#: A pattern never gets more rings than this; past it, slots would be packed (never seen).
+MAX_RINGS = 64
 
 
 def share_slots(lengths: NDArray, swarm_size: int) -> NDArray[np.int64]:
@@ -43,3 +57,73 @@ def curve_slots(curve: PatternCurve, count: int) -> NDArray:
     else:
         lengths = curve.length * np.arange(count) / (count - 1)
     return curve.at_lengths(lengths)
+
+
+def capacity(curve: PatternCurve, spacing: float) -> int:
+    """Most slots the curve holds at least ``spacing`` (m) apart along it."""
+    if spacing <= 0:
+        return np.iinfo(np.int64).max
+    steps = int(np.floor(curve.length / (spacing * ARC_PER_CHORD)))
+    return max(1, steps if curve.closed else steps + 1)
+
+
+def outer_ring(curve: PatternCurve, centre: NDArray, offset: float, options) -> PatternCurve:
+    """The curve moved ``offset`` (m) outward (away from ``centre``) along its normals."""
+    parameters = np.linspace(0.0, 1.0, 2 * options.curve_samples)
+    if curve.closed:
+        parameters = parameters[:-1]
+    points = curve.evaluate(parameters)
+    normals = curve.normals(parameters)
+    if np.mean(np.sum((points - centre) * normals, axis=1)) < 0:
+        normals = -normals
+    fitted = fit_curve(points + offset * normals, curve.closed, _dense(options))
+    return fitted if fitted is not None else curve
+
+
+def _dense(options: UpperLayerOptions) -> UpperLayerOptions:
+    return replace(options, control_points=max(options.control_points, 24))
+
+
+def ring_slots(
+    curve: PatternCurve, centre: NDArray, count: int, spacing: float, options: UpperLayerOptions
+) -> tuple[NDArray, list[PatternCurve]]:
+    """Slots of one pattern (count, 2) and its outer rings, at least ``spacing`` apart."""
+    rings = [curve]
+    while sum(capacity(ring, spacing) for ring in rings) < count and len(rings) < MAX_RINGS:
+        rings.append(outer_ring(rings[-1], centre, spacing, options))
+    shares = _capped_shares(
+        np.array([ring.length for ring in rings]),
+        np.array([capacity(ring, spacing) for ring in rings]),
+        count,
+    )
+    slots = [curve_slots(ring, int(share)) for ring, share in zip(rings, shares, strict=True)]
+    used = [ring for ring, share in zip(rings[1:], shares[1:], strict=True) if share > 0]
+    return np.vstack(slots) if slots else np.zeros((0, 2)), used
+
+
+def _capped_shares(lengths: NDArray, capacities: NDArray, count: int) -> NDArray[np.int64]:
+    """``count`` shared in proportion to ``lengths``, no share above its capacity."""
+    shares = np.zeros(len(lengths), dtype=np.int64)
+    open_rings = np.ones(len(lengths), dtype=bool)
+    while shares.sum() < count and open_rings.any():
+        left = count - shares.sum()
+        quota = left * np.where(open_rings, lengths, 0.0) / lengths[open_rings].sum()
+        extra = np.minimum(np.floor(quota).astype(np.int64), capacities - shares)
+        if extra.sum() == 0:
+            room = np.flatnonzero(open_rings & (shares < capacities))
+            if len(room) == 0:
+                break
+            extra[room[np.argmax((quota - np.floor(quota))[room])]] = 1
+        shares += extra
+        open_rings &= shares < capacities
+    if shares.sum() < count:  # beyond MAX_RINGS: the innermost ring takes the rest
+        shares[0] += count - shares.sum()
+    return shares
+
+
+def min_spacing(slots: NDArray) -> float | None:
+    """Smallest distance (m) between two of the slots (None for fewer than two)."""
+    if len(slots) < 2:
+        return None
+    distances, _ = cKDTree(slots).query(slots, k=2)
+    return float(distances[:, 1].min())
