@@ -90,7 +90,7 @@ def ring_slots(
     """Slots of one pattern (count, 2) and its outer rings, at least ``spacing`` apart."""
     rings = [curve]
     while sum(capacity(ring, spacing) for ring in rings) < count and len(rings) < MAX_RINGS:
-        rings.append(outer_ring(rings[-1], centre, spacing, options))
+        rings.append(outer_ring(rings[-1], centre, spacing * ARC_PER_CHORD, options))
     shares = _capped_shares(
         np.array([ring.length for ring in rings]),
         np.array([capacity(ring, spacing) for ring in rings]),
