@@ -86,3 +86,27 @@ def test_a_run_cut_short_still_gives_finite_metrics():
     ring = _ring(6, 3.0)
     metrics = compute_metrics([_sample(0.0, ring)], "s", 30.0, 2.0, 4.0, has_obstacles=False)
     assert metrics["entrapment_ratio"] == 1.0 and metrics["tracking_error"] == 0.0
+
+
+def test_largest_gap_wraps_round_at_180_degrees():
+    """Robots at -90, 0 and 90 degrees leave the west side open: the largest gap (180) is the
+    one that runs through +-180 degrees, between the last angle and the first."""
+    positions = 3.0 * np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0]])
+    assert largest_gaps(positions, np.zeros((1, 2)), 8.0)[0] == pytest.approx(180.0)
+
+
+def test_robots_on_both_sides_of_180_degrees_are_two_degrees_apart():
+    """At 179 and -179 degrees two robots are 2 degrees apart, not 358: with two more at
+    +-60 the largest gap is 120 (from -60 to 60 through 0), not the 358 of a linear sort."""
+    angles = np.radians([179.0, -179.0, 60.0, -60.0])
+    positions = 3.0 * np.column_stack([np.cos(angles), np.sin(angles)])
+    assert largest_gaps(positions, np.zeros((1, 2)), 8.0)[0] == pytest.approx(120.0)
+    far_side = largest_gaps(positions[:2], np.zeros((1, 2)), 8.0)[0]
+    assert far_side == pytest.approx(358.0)
+
+
+def test_gaps_count_only_robots_within_the_radius_of_each_target():
+    """Per target: robots at exactly the radius count, robots beyond it do not."""
+    targets = np.array([[0.0, 0.0], [20.0, 0.0]])
+    positions = np.array([[8.0, 0.0], [-8.0, 0.0], [0.0, 8.001], [20.0, 3.0], [20.0, -3.0]])
+    assert largest_gaps(positions, targets, 8.0).tolist() == pytest.approx([180.0, 180.0])

@@ -3,10 +3,9 @@ import pytest
 
 from ehgrn.upper.candidates import candidate_mask
 from ehgrn.upper.clustering import cluster_candidates
-from ehgrn.upper.fitness import NO_CANDIDATE_FITNESS, fitness, fitness_of_masks, point_costs
 from ehgrn.upper.genome import preset
 from ehgrn.upper.nurbs import fit_curve, ordered_band
-from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
+from ehgrn.upper.options import UpperLayerOptions
 from ehgrn.upper.pattern import generate_patterns
 from ehgrn.upper.proteins import Grid
 from ehgrn.upper.slots import share_slots
@@ -82,34 +81,12 @@ def test_share_slots_is_proportional_to_length():
     assert share_slots(np.array([1.0, 1.0, 1.0]), 2).sum() == 2
 
 
-def test_equation_seven_against_a_hand_computed_case():
-    requirement = PatternRequirement(d_min=2, d_max=4, d_obs_min=4, k1=1, k2=2, k3=2)
-    points = np.array([[3.0, 0.0], [5.0, 0.0]])
-    targets = np.array([[0.0, 0.0]])
-    obstacles = np.array([[3.0, 4.0]])
-
-    def s(x, theta, k):
-        return 1 / (1 + np.exp(-k * (x - theta)))
-
-    # point 1: d_t = 3 (in band, A = 1), d_o = 4; point 2: d_t = 5, d_o = sqrt(20)
-    target_part = (s(3, 4, 1) + s(2, 3, 2) - 1) + (s(5, 4, 1) + s(2, 5, 2) - 0)
-    obstacle_part = s(4, 4, 2) + s(4, np.sqrt(20), 2)
-    expected = target_part / 2 + obstacle_part / 2
-    assert fitness(points, targets, obstacles, requirement) == pytest.approx(expected)
-    costs = point_costs(points, targets, obstacles, requirement)
-    masks = np.array([[True, True], [True, False], [False, False]])
-    population = fitness_of_masks(masks, *costs)
-    assert population[0] == pytest.approx(expected)
-    assert population[1] == pytest.approx(costs[0][0] + costs[1][0])
-    assert population[2] == NO_CANDIDATE_FITNESS
-
-
 def test_a_flat_field_has_no_candidate_and_gives_an_empty_pattern():
     assert not candidate_mask(np.full(100, 0.3), 0.9).any()
     flat = UpperLayerOptions(slope=0.0)  # every sigmoid is 1/2 everywhere
     result = generate_patterns([[0, 0]], [], PAPER, 20, options=flat)
     assert result.patterns == [] and len(result.candidate_points) == 0
-    assert result.fitness == NO_CANDIDATE_FITNESS and len(result.slots) == 0
+    assert result.fitness == 3.0 and len(result.slots) == 0  # tests/test_fitness.py
 
 
 def test_a_single_candidate_point_gives_no_curve_and_no_crash():
@@ -120,11 +97,17 @@ def test_a_single_candidate_point_gives_no_curve_and_no_crash():
     assert fit_curve(ordered, True, UpperLayerOptions()) is None
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="known bug (issue 15, for `upper`): the 8 isolated peak cells of a ring become 8 "
+    "clusters of one point (band_components), none of which fits a curve, so no slot is made",
+)
 def test_a_handful_of_candidates_still_gives_a_full_set_of_slots():
     options = UpperLayerOptions(candidate_fraction=1.0)
     result = generate_patterns([[0, 0]], [], PAPER, 20, options=options)
     assert 1 <= len(result.candidate_points) <= 16
-    assert len(result.slots) in (0, 20)
+    assert len(result.slots) == 20
+    assert np.ptp(np.linalg.norm(result.slots, axis=1)) < 1.0, "the slots ring the target"
 
 
 def test_target_outside_a_given_grid_is_refused():

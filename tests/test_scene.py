@@ -6,6 +6,8 @@ from ehgrn.scene import load_scene, parse_scene
 
 from .conftest import MINIMAL_SCENE, SCENES
 
+ROWS = "[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [3.0, 0.0, 0.0]]"
+
 
 def test_minimal_scene_takes_documented_defaults():
     scene = parse_scene(MINIMAL_SCENE)
@@ -70,6 +72,88 @@ def test_every_shipped_scene_is_valid():
         ),
         (lambda t: t + "[rates]\ncontrol_hz = 30.0\n", "rates.control_hz", "whole number"),
         (lambda t: t.replace("[[targets]]\nposition = [0.0, 0.0]\n", ""), "targets", "at least 1"),
+        (lambda t: t.replace("count = 4", "count = 2.5"), "swarm.count", "integer"),
+        (lambda t: t.replace("count = 4", "count = true"), "swarm.count", "integer"),
+        (lambda t: "seed = -1\n" + t, "seed", ">= 0"),
+        (lambda t: t.replace('name = "minimal"', 'name = ""'), "name", "non-empty"),
+        (
+            lambda t: t.replace("[swarm]", "[swarm]\nsensing_range = 0.0"),
+            "swarm.sensing_range",
+            "> 0",
+        ),
+        (lambda t: t.replace("[swarm]", "[swarm]\ncomm_range = -5.0"), "swarm.comm_range", "> 0"),
+        (lambda t: t.replace("[swarm]", "[swarm]\nmax_speed = nan"), "swarm.max_speed", "finite"),
+        (lambda t: t.replace("[swarm]", "[swarm]\nlegs = 6"), "swarm.legs", "not a known key"),
+        (
+            lambda t: t.replace("radius = 1.0 }", "radius = 1.0, height = 2 }"),
+            "swarm.spawn.height",
+            "not a known key",
+        ),
+        (lambda t: t.replace("radius = 1.0 }", "radius = 0.0 }"), "swarm.spawn.radius", "> 0"),
+        (
+            lambda t: t.replace("center = [0.0, -6.0]", "center = [0.0, -6.0, 1.0]"),
+            "swarm.spawn.center",
+            "[x, y]",
+        ),
+        (
+            lambda t: t.replace("spawn = { center = [0.0, -6.0], radius = 1.0 }\n", ""),
+            "swarm.spawn",
+            "required",
+        ),
+        (lambda t: t.replace("[swarm]", "[swarm]\npositions = " + ROWS), "swarm.spawn", "not both"),
+        (
+            lambda t: t.replace(
+                "spawn = { center = [0.0, -6.0], radius = 1.0 }",
+                "positions = [[0.0, 0.0, 0.0], [1.0, 0.0], [2.0, 0.0, 0.0], [3, 0, 0]]",
+            ),
+            "swarm.positions[1]",
+            "3 numbers",
+        ),
+        (
+            lambda t: t.replace(
+                "spawn = { center = [0.0, -6.0], radius = 1.0 }",
+                "positions = [[0.0, 0.0, 0.0], [1.0, inf, 0.0], [2, 0, 0], [3, 0, 0]]",
+            ),
+            "swarm.positions[1]",
+            "finite",
+        ),
+        (
+            lambda t: t.replace(
+                "position = [0.0, 0.0]", "position = [0.0, 0.0]\npath = [[0.0, 1.0, 1.0]]"
+            ),
+            "targets[0].position",
+            "exactly one",
+        ),
+        (lambda t: t.replace("position = [0.0, 0.0]", ""), "targets[0].position", "exactly one"),
+        (
+            lambda t: t.replace("position = [0.0, 0.0]", 'position = [0.0, "north"]'),
+            "targets[0].position",
+            "number",
+        ),
+        (
+            lambda t: t + "[pattern]\nobstacles_in_upper_layer = 1\n",
+            "pattern.obstacles_in_upper_layer",
+            "true or false",
+        ),
+        (lambda t: t + "[pattern]\nd_obs_min = -4.0\n", "pattern.d_obs_min", "> 0"),
+        (lambda t: t + "[rates]\nupper_hz = 3.0\n", "rates.upper_hz", "whole number"),
+        (lambda t: t + "[rates]\nlog_hz = 7.0\n", "rates.log_hz", "whole number"),
+        (lambda t: t + "[[failures]]\ntime = 1.0\nrobots = [4]\n", "failures[0].robots", "[0, 4)"),
+        (lambda t: t + "[[failures]]\ntime = 1.0\nrobots = [-1]\n", "failures[0].robots", "[0, 4)"),
+        (
+            lambda t: t + "[[failures]]\ntime = 1.0\nrobots = []\n",
+            "failures[0].robots",
+            "non-empty",
+        ),
+        (
+            lambda t: t + "[[failures]]\ntime = 1.0\nrobots = [true]\n",
+            "failures[0].robots",
+            "indices",
+        ),
+        (lambda t: t + "[[failures]]\ntime = -1.0\nrobots = [0]\n", "failures[0].time", ">= 0"),
+        (lambda t: t + "[[failures]]\nrobots = [0]\n", "failures[0].time", "required"),
+        (lambda t: t.replace('name = "minimal"', 'name = "minimal'), "toml", "not valid TOML"),
+        (lambda t: t.replace("[swarm]", "[crowd]"), "swarm", "required"),
     ],
 )
 def test_invalid_scenes_name_field_and_problem(edit, field, problem):
@@ -78,3 +162,16 @@ def test_invalid_scenes_name_field_and_problem(edit, field, problem):
     assert caught.value.field == field
     assert problem in caught.value.problem
     assert str(caught.value).startswith("bad.toml: ")
+
+
+def test_the_last_robot_index_is_a_valid_failure_and_positions_alone_are_accepted():
+    """The bounds of the rules above, on the accepting side."""
+    scene = parse_scene(MINIMAL_SCENE + "[[failures]]\ntime = 0.0\nrobots = [0, 3]\n")
+    assert scene.failures[0].robots == (0, 3) and scene.failures[0].time == 0.0
+    placed = parse_scene(
+        MINIMAL_SCENE.replace(
+            "spawn = { center = [0.0, -6.0], radius = 1.0 }", "positions = " + ROWS
+        )
+    )
+    assert placed.spawn_center is None and placed.positions[3].tolist() == [3.0, 0.0, 0.0]
+    assert parse_scene(MINIMAL_SCENE.replace("count = 4", "count = 1")).robot_count == 1
