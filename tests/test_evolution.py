@@ -9,7 +9,13 @@ from ehgrn.evolution.cmaes import EvolutionOptions, evolve, result_record
 from ehgrn.evolution.environments import HELD_OUT_SET, TRAINING_SET
 from ehgrn.evolution.objective import Objective
 from ehgrn.jobs import evolve_job
-from ehgrn.upper.genome import LOWER_BOUNDS, UPPER_BOUNDS, load_genome, preset
+from ehgrn.upper.genome import (
+    LOWER_BOUNDS,
+    UPPER_BOUNDS,
+    genome_from_vector,
+    load_genome,
+    preset,
+)
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 
 from .conftest import ROOT
@@ -84,10 +90,27 @@ def test_saved_result_loads_back_with_the_same_fitness(tmp_path):
 
 
 def test_result_record_names_the_versions_and_settings():
-    state = evolve(EvolutionOptions(generations=1, popsize=8, parents=4, workers=1))
-    record = result_record(state, SMALL)
-    assert {"ehgrn", "cma", "numpy", "python"} <= set(record["versions"])
-    assert record["settings"]["popsize"] == 24
+    import dataclasses
+
+    import cma
+
+    import ehgrn
+
+    options = EvolutionOptions(generations=1, popsize=8, parents=4, workers=1)
+    state = evolve(options)
+    record = result_record(state, SMALL, command="ehgrn evolve --popsize 24")
+    assert record["versions"]["ehgrn"] == ehgrn.__version__
+    assert record["versions"]["cma"] == cma.__version__
+    assert record["versions"]["numpy"] == np.__version__
+    assert record["versions"]["python"].startswith(f"{sys.version_info[0]}.{sys.version_info[1]}")
+    assert record["settings"] == dataclasses.asdict(SMALL)
+    assert (
+        record["fitness"] == state.best_fitness and record["vector"] == state.best_vector.tolist()
+    )
+    assert record["genome"] == genome_from_vector(state.best_vector).to_dict()
+    assert record["generations_run"] == 1 and record["history"] == state.history
+    assert record["command"] == "ehgrn evolve --popsize 24" and record["interrupted"] is False
+    assert len(record["training_set"]) == len(TRAINING_SET)
 
 
 @pytest.mark.parametrize(

@@ -37,10 +37,20 @@ def test_decoding_thresholds_discrete_genes_at_one_half_and_clips_to_bounds():
 
 
 def test_decoding_is_vectorised_over_a_population():
+    """Each row decodes as it would alone: clipped theta, genes 13-21 to t, 22-25 to c."""
     population = np.random.default_rng(1).uniform(-1, 3, size=(50, 26))
     theta, regulation, logic = decode(population)
     assert theta.shape == (50, 13) and regulation.shape == (50, 9) and logic.shape == (50, 4)
-    assert np.all((theta >= 0) & (theta <= UPPER_BOUNDS[:13]))
+    assert np.array_equal(theta, np.clip(population[:, :13], 0, UPPER_BOUNDS[:13]))
+    assert np.array_equal(regulation, (population[:, 13:22] >= 0.5).astype(int))
+    assert np.array_equal(logic, (population[:, 22:] >= 0.5).astype(int))
+    assert theta[theta > 1].size > 0 and np.any(theta == 0) and np.any(theta == 2)
+    for row in (0, 17, 49):
+        alone = decode(population[row])
+        assert all(
+            np.array_equal(a, b[row])
+            for a, b in zip(alone, (theta, regulation, logic), strict=True)
+        )
 
 
 def test_vector_round_trip():

@@ -1,5 +1,6 @@
 """Run artifacts: the MCAP log, snapshots, replay and metrics from the log."""
 
+import base64
 import json
 import os
 import shutil
@@ -11,12 +12,18 @@ from pathlib import Path
 
 import jsonschema
 import matplotlib.image
+import mujoco
 import numpy as np
 import pytest
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
+import ehgrn
 from ehgrn.jobs import metrics_job, replay_job, run_job
+from ehgrn.observers.mcap_log import McapLogger
+from ehgrn.scene import load_scene
+from ehgrn.sim.simulation import Simulation
+from ehgrn.upper.genome import resolve_genome
 
 NODE = Path(__file__).parent / "node"
 
@@ -34,9 +41,26 @@ radius = 0.4
 path = [[0.0, 6.0, 4.0], [4.0, 3.0, 4.0]]
 """
 
-LONG_SCENE = SHORT_SCENE.replace("duration = 4.0", "duration = 600.0").replace(
+#: Long enough (10 h of sim time) that no loaded machine finishes it before the signal lands.
+LONG_SCENE = SHORT_SCENE.replace("duration = 4.0", "duration = 36000.0").replace(
     "count = 6", "count = 12"
 )
+
+
+class _Recorder:
+    """Observer that keeps every sample it is given."""
+
+    def __init__(self):
+        self.samples = []
+
+    def start(self, simulation):
+        pass
+
+    def sample(self, sample):
+        self.samples.append(sample)
+
+    def finish(self, simulation):
+        pass
 
 
 @pytest.fixture(scope="session")
@@ -58,6 +82,29 @@ def logged_run(tmp_path_factory):
         scene, folder / "metrics.json", folder / "run.mcap", [1.0, 3.5], folder / "snapshots"
     )
     return folder, metrics
+
+
+@pytest.fixture(scope="module")
+def logged_samples(tmp_path_factory):
+    """A run's log and the samples the simulator handed the logger, to compare field by field."""
+    folder = tmp_path_factory.mktemp("samples")
+    scene_path = folder / "short.toml"
+    scene_path.write_text(SHORT_SCENE)
+    scene = load_scene(scene_path)
+    genome = resolve_genome(scene.params)
+    simulation = Simulation(scene, genome)
+    logger = McapLogger(
+        folder / "run.mcap",
+        scene.text,
+        str(scene_path),
+        genome.to_dict(),
+        simulation.start_poses,
+        scene.seed,
+    )
+    recorder = _Recorder()
+    simulation.observers += [recorder, logger]
+    simulation.run()
+    return folder / "run.mcap", recorder.samples, simulation, genome
 
 
 def _messages(path):
@@ -88,7 +135,117 @@ def test_every_channel_round_trips_with_counts_times_and_content(logged_run):
     for transform, position in zip(last_tf, last_state["positions"], strict=True):
         assert transform["translation"]["x"] == pytest.approx(position[0])
     grid = by_topic["/morphogen"][0][1]
-    assert grid["column_count"] * grid["row_stride"] // 4 >= grid["column_count"]
+    values = np.frombuffer(base64.b64decode(grid["data"]), dtype="<f4")
+    assert grid["row_stride"] == 4 * grid["column_count"] and grid["cell_stride"] == 4
+    rows = len(values) // grid["column_count"]
+    assert rows * grid["column_count"] == len(values) and rows > 10
+    # The band of M peaks 2-4 m from the target at the origin (the paper's d_min, d_max):
+    # the cell centre of the largest value, placed by the grid's pose and cell size, lies there.
+    row, column = divmod(int(np.argmax(values)), grid["column_count"])
+    origin = grid["pose"]["position"]
+    centre = np.array(
+        [
+            origin["x"] + (column + 0.5) * grid["cell_size"]["x"],
+            origin["y"] + (row + 0.5) * grid["cell_size"]["y"],
+        ]
+    )
+    assert 1.5 < np.linalg.norm(centre) < 4.5
+    assert values.min() >= 0.0 and values.max() > 3 * np.median(values)
+
+
+def _state_messages(path):
+    return [(stamp, data) for topic, _, stamp, data in _messages(path) if topic == "/swarm/state"]
+
+
+def _rows(values):
+    """A logged list of rows, ``None`` (JSON's stand-in for NaN rows) back to NaN."""
+    return np.array([[np.nan, np.nan] if row is None else row for row in values], dtype=float)
+
+
+def test_every_field_of_the_swarm_state_reads_back_as_the_simulator_gave_it(logged_samples):
+    path, samples, _, _ = logged_samples
+    states = _state_messages(path)
+    assert len(states) == len(samples) == 41
+    for (stamp, data), sample in zip(states, samples, strict=True):
+        assert stamp == round(sample.time * 1e9)
+        assert data["time"] == sample.time
+        for key in ("positions", "internal_state", "target_positions", "obstacle_positions"):
+            assert np.array_equal(np.array(data[key]).reshape(-1, 2), getattr(sample, key)), key
+        for key in ("headings", "speeds", "obstacle_radii"):
+            assert np.array_equal(data[key], getattr(sample, key)), key
+        for key in ("organising", "has_pattern", "active"):
+            assert data[key] == getattr(sample, key).tolist(), key
+        assert np.array_equal(_rows(data["steering_to"]), sample.steering_to, equal_nan=True)
+        for key in (
+            "pattern_count",
+            "new_robot_contacts",
+            "max_speed_since_last",
+            "min_clearance_since_last",
+        ):
+            assert data[key] == getattr(sample, key), key
+        if sample.curves is None:
+            assert data["pattern"] is None
+        else:
+            assert len(data["pattern"]) == len(sample.curves)
+            for logged, pattern in zip(data["pattern"], sample.curves, strict=True):
+                assert logged["closed"] == pattern.closed
+                assert np.allclose(logged["slots"], pattern.slots, atol=1e-4)
+    moving = [np.abs(s.internal_state).max() for s in samples]
+    assert max(moving) > 0.01, "P is not all zeros, so dropping it would show"
+    assert samples[-1].min_clearance_since_last is not None
+
+
+def test_message_stamps_hold_the_sample_time_in_seconds_and_nanoseconds(logged_samples):
+    """At t = 3.7 s the stamp is {sec: 3, nsec: 700000000}, in every Foxglove message."""
+    path, samples, _, _ = logged_samples
+    stamps = {}
+    for topic, _, log_time, data in _messages(path):
+        if topic == "/tf":
+            stamps.setdefault(log_time, []).extend(t["timestamp"] for t in data["transforms"])
+        elif topic == "/scene":
+            stamps.setdefault(log_time, []).extend(e["timestamp"] for e in data["entities"])
+        elif topic == "/morphogen":
+            stamps.setdefault(log_time, []).append(data["timestamp"])
+    at_3_7 = stamps[3_700_000_000]
+    assert at_3_7 and all(stamp == {"sec": 3, "nsec": 700_000_000} for stamp in at_3_7)
+    for log_time, found in stamps.items():
+        sec, nsec = divmod(log_time, 1_000_000_000)
+        assert all(stamp == {"sec": sec, "nsec": nsec} for stamp in found)
+    assert len(stamps) == len(samples)
+
+
+def test_the_transforms_and_scene_place_every_robot_where_the_state_does(logged_samples):
+    path, samples, _, _ = logged_samples
+    transforms = [data for topic, _, _, data in _messages(path) if topic == "/tf"]
+    scenes = [data for topic, _, _, data in _messages(path) if topic == "/scene"]
+    for tf, scene, sample in zip(transforms, scenes, samples, strict=True):
+        for transform, (x, y), heading in zip(
+            tf["transforms"], sample.positions, sample.headings, strict=True
+        ):
+            assert transform["translation"]["x"] == x and transform["translation"]["y"] == y
+            rotation = transform["rotation"]
+            assert rotation["z"] == pytest.approx(np.sin(heading / 2), abs=1e-12)
+            assert rotation["w"] == pytest.approx(np.cos(heading / 2), abs=1e-12)
+        robots = next(e for e in scene["entities"] if e["id"] == "robots")["cylinders"]
+        placed = [[r["pose"]["position"]["x"], r["pose"]["position"]["y"]] for r in robots]
+        assert np.array_equal(placed, sample.positions)
+        targets = next(e for e in scene["entities"] if e["id"] == "targets")["cylinders"]
+        assert [[t["pose"]["position"]["x"], t["pose"]["position"]["y"]] for t in targets] == (
+            sample.target_positions.tolist()
+        )
+
+
+def test_metadata_holds_what_reruns_the_log(logged_samples):
+    """The metadata carry the exact start poses, parameters, seed and versions of the run."""
+    path, _, simulation, genome = logged_samples
+    with open(path, "rb") as stream:
+        reader = make_reader(stream)
+        run = {record.name: record.metadata for record in reader.iter_metadata()}["ehgrn.run"]
+    assert np.array_equal(json.loads(run["start_poses"]), simulation.start_poses)
+    assert json.loads(run["params"]) == genome.to_dict()
+    assert run["seed"] == "3" and run["scene_source"].endswith("short.toml")
+    assert run["ehgrn_version"] == ehgrn.__version__
+    assert run["mujoco_version"] == mujoco.__version__
 
 
 def test_metadata_makes_the_log_self_describing(logged_run):
@@ -190,7 +347,7 @@ def test_sigkill_leaves_a_file_readable_up_to_the_kill(tmp_path):
     assert times == sorted(times)
 
 
-def test_sigint_finishes_the_file_and_exits_non_zero(tmp_path):
+def test_sigint_finishes_the_file_and_exits_130(tmp_path):
     process, log = _start_long_run(tmp_path)
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
@@ -205,8 +362,9 @@ def test_sigint_finishes_the_file_and_exits_non_zero(tmp_path):
 def test_sigterm_finishes_the_file_too(tmp_path):
     process, log = _start_long_run(tmp_path)
     process.send_signal(signal.SIGTERM)
-    process.communicate(timeout=60)
-    assert process.returncode != 0
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, "SIGTERM ends a run like Ctrl-C (contract section 2)"
+    assert "interrupted" in stderr.decode()
     with open(log, "rb") as stream:
         assert make_reader(stream).get_summary() is not None
 
@@ -231,5 +389,15 @@ def test_replay_writes_a_video_of_every_logged_state(logged_run, tmp_path):
     folder, _ = logged_run
     video = tmp_path / "run.mp4"
     replay_job(folder / "run.mcap", [], tmp_path, video)
-    frames = iio.imread(video)
+    frames = iio.imread(video).astype(float) / 255
     assert len(frames) == 41 and frames.shape[1:] == (720, 960, 3)
+    # Frame k shows the state at k / 10 s: frame 10 looks like the 1 s snapshot, frame 35
+    # like the 3.5 s one: each is nearer its own snapshot than the other's (frames in the
+    # wrong order, or all the same, fail).
+    snapshots = [
+        matplotlib.image.imread(folder / "snapshots" / name)[..., :3]
+        for name in ("t001.00.png", "t003.50.png")
+    ]
+    distance = [[np.abs(frames[k] - shot).mean() for shot in snapshots] for k in (10, 35)]
+    assert distance[0][0] < distance[0][1] and distance[1][1] < distance[1][0]
+    assert distance[0][0] < 0.01 and distance[1][1] < 0.01
