@@ -69,7 +69,7 @@ def test_a_cluster_too_large_for_the_grid_is_refused_before_the_run():
 
 def test_targets_whose_paths_gather_them_into_a_giant_cluster_are_refused():
     paths = "\n".join(
-        f"[[targets]]\npath = [[0.0, {1000.0 * i}, {1000.0 * j}], [5.0, {10.0 * i}, {10.0 * j}]]"
+        f"[[targets]]\npath = [[0.0, {500.0 * i}, {500.0 * j}], [5.0, {10.0 * i}, {10.0 * j}]]"
         for i in range(16)
         for j in range(16)
     )

@@ -85,7 +85,7 @@ def test_a_flat_field_has_no_candidate_and_gives_the_scene_ring():
     assert not candidate_mask(np.full(100, 0.3), 0.9).any()
     flat = UpperLayerOptions(slope=0.0)  # every sigmoid is 1/2 everywhere
     result = generate_patterns([[0, 0]], [], PAPER, 20, options=flat)
-    assert len(result.candidate_points) == 0 and result.fitness == 3.0  # tests/test_fitness.py pins why
+    assert len(result.candidate_points) == 0 and result.fitness == 3.0
     assert result.clusters[0].degenerate
     (pattern,) = result.patterns
     assert pattern.closed and len(pattern.slots) == 20
