@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from ehgrn.geometry import pairwise_distances
 
@@ -31,6 +32,8 @@ class MetricSample:
     new_robot_contacts: int
     max_speed_since_last: float
     min_clearance_since_last: float | None
+    #: slots (m) of each held pattern, on samples after a regeneration (else None)
+    pattern_slots: tuple[NDArray, ...] | None = None
 
 
 def entrapped_fraction(positions: NDArray, targets: NDArray, d_min: float, d_max: float) -> float:
@@ -54,6 +57,19 @@ def largest_gaps(positions: NDArray, targets: NDArray, radius: float) -> NDArray
     return np.array(gaps)
 
 
+def min_slot_spacing(samples: Sequence[MetricSample]) -> float | None:
+    """Over the run: smallest distance (m) between two slots of the same pattern (None if no
+    pattern ever had two slots). A KD-tree per pattern, no slot x slot table."""
+    spacings = [
+        float(cKDTree(slots).query(slots, k=2)[0][:, 1].min())
+        for sample in samples
+        if sample.pattern_slots is not None
+        for slots in sample.pattern_slots
+        if len(slots) >= 2
+    ]
+    return min(spacings) if spacings else None
+
+
 def tracking_error(sample: MetricSample) -> float:
     """Mean distance (m) of the active robots to the slots they steer to (NaN: none steer)."""
     steering = sample.active & np.all(np.isfinite(sample.steering_to), axis=1)
@@ -62,6 +78,27 @@ def tracking_error(sample: MetricSample) -> float:
     return float(
         np.mean(np.linalg.norm(sample.positions[steering] - sample.steering_to[steering], axis=1))
     )
+
+
+def sample_metrics(sample: MetricSample, d_min: float, d_max: float) -> dict:
+    """The run's metrics at one sample, for plotting them over time (the ``/metrics``
+    channel): the same functions as ``compute_metrics``, on this sample alone. A metric
+    added later adds its per-sample value here. NaN becomes ``None`` (JSON has no NaN)."""
+    gaps = largest_gaps(sample.positions, sample.target_positions, 2 * d_max)
+    error = tracking_error(sample)
+    return {
+        "time": float(sample.time),
+        "entrapment_ratio": entrapped_fraction(
+            sample.positions, sample.target_positions, d_min, d_max
+        ),
+        "max_gap_deg": float(gaps.max()),
+        "caged": bool(np.all(gaps < 90.0)),
+        "tracking_error": error if np.isfinite(error) else None,
+        "min_obstacle_clearance": sample.min_clearance_since_last,
+        "pattern_count": int(sample.pattern_count),
+        "robot_contacts": int(sample.new_robot_contacts),
+        "max_speed": float(sample.max_speed_since_last),
+    }
 
 
 def compute_metrics(
@@ -115,6 +152,7 @@ def compute_metrics(
             float(np.nanmean(errors[final])) if np.isfinite(errors[final]).any() else None
         ),
         "convergence_time": convergence,
+        "min_slot_spacing": min_slot_spacing(samples),
         "gap_deg_per_target": [float(g) for g in gaps],
         "time_in_band": float(np.mean(in_band)),
         "samples": len(samples),
