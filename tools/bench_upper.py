@@ -3,7 +3,8 @@
     python tools/bench_upper.py [--repeats N]
 
 Prints the median for the reference case (two targets, one obstacle, 0.1 m cells) and how
-it grows with cell size and with the number of targets, all in one run.
+it grows with cell size and with the number of targets, and, with the per-cluster cache, a
+regeneration of 8 far-apart targets of which one moved, all in one run.
 """
 
 from __future__ import annotations
@@ -48,6 +49,26 @@ def main() -> None:
         targets = [[12.0 * (i % 4), 12.0 * (i // 4)] for i in range(count)]
         ms, cells, patterns = median_ms(targets, [], UpperLayerOptions(), repeats)
         print(f"{count:32d} | {cells:6d} | {patterns:8d} | {ms:9.1f}")
+    moved_one(repeats)
+
+
+def moved_one(repeats: int) -> None:
+    """8 targets 12 m apart; one moves between regenerations, the cache keeps the other 7."""
+    try:
+        from ehgrn.upper.pattern import ClusterCache
+    except ImportError:
+        return
+    genome = preset("default")
+    targets = np.array([[12.0 * (i % 4), 12.0 * (i // 4)] for i in range(8)])
+    cache = ClusterCache()
+    times = []
+    for step in range(repeats + 1):
+        moved = targets.copy()
+        moved[0, 0] += 0.01 * step
+        started = time.perf_counter()
+        generate_patterns(moved, [], genome, 20, cache=cache)
+        times.append(time.perf_counter() - started)
+    print(f"\n8 targets, one moved, per-cluster cache: median {1000 * np.median(times[1:]):.1f} ms")
 
 
 if __name__ == "__main__":

@@ -234,7 +234,16 @@ def generate_patterns(
     shares = share_slots(np.array([curve.length for curve, _, _ in curves]), swarm_size)
     patterns = []
     for (curve, centre, enclosed), share in zip(curves, shares, strict=True):
-        slots, rings = ring_slots(curve, centre, int(share), options.slot_spacing, options)
+        slots, rings = ring_slots(
+            curve,
+            centre,
+            int(share),
+            options.slot_spacing,
+            options,
+            anchors=targets[enclosed],
+            band=(requirement.d_min, requirement.d_max, requirement.d_obs_min),
+            obstacles=obstacles,
+        )
         patterns.append(Pattern(curve, slots, enclosed, tuple(rings)))
     points = np.vstack([result.candidate_points for result in results])
     labels, offset = [], 0

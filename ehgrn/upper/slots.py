@@ -7,8 +7,9 @@ entrapment needs), and the swarm is shared among curves in proportion to their l
 
 Slots of one pattern are never closer than a minimum spacing (the lower layer's r_n by
 default): a curve too short for its robots gets further rings, each the previous one offset
-outward by the spacing, and its robots are shared among the rings in proportion to length,
-within each ring's capacity. Slots are never packed.
+by the spacing, outward and then inward while they stay within the band [d_min, d_max] of the
+pattern's targets, then further outward; its robots are shared among the rings in proportion
+to length, within each ring's capacity. Slots are never packed.
 """
 
 from __future__ import annotations
@@ -67,8 +68,9 @@ def capacity(curve: PatternCurve, spacing: float) -> int:
     return max(1, steps if curve.closed else steps + 1)
 
 
-def outer_ring(curve: PatternCurve, centre: NDArray, offset: float, options) -> PatternCurve:
-    """The curve moved ``offset`` (m) outward (away from ``centre``) along its normals."""
+def offset_ring(curve: PatternCurve, centre: NDArray, offset: float, options) -> PatternCurve:
+    """The curve moved ``offset`` (m) along its normals: outward (away from ``centre``) when
+    positive, inward when negative."""
     parameters = np.linspace(0.0, 1.0, 2 * options.curve_samples)
     if curve.closed:
         parameters = parameters[:-1]
@@ -84,13 +86,59 @@ def _dense(options: UpperLayerOptions) -> UpperLayerOptions:
     return replace(options, control_points=max(options.control_points, 24))
 
 
+def _distances(points: NDArray, sources: NDArray) -> NDArray:
+    """Distance (m) of each point to its nearest source (inf without sources)."""
+    if len(sources) == 0:
+        return np.full(len(points), np.inf)
+    return np.hypot(*(points[:, None, :] - sources[None]).transpose(2, 0, 1)).min(axis=1)
+
+
+def _in_band(curve: PatternCurve, anchors: NDArray, band: tuple[float, float, float], obstacles):
+    """Every sample of the curve within [d_min, d_max] (m) of its nearest anchor and at least
+    d_obs_min from every obstacle."""
+    gaps = _distances(curve.samples, anchors)
+    clear = _distances(curve.samples, obstacles) >= band[2]
+    return bool(np.all((gaps >= band[0]) & (gaps <= band[1]) & clear))
+
+
 def ring_slots(
-    curve: PatternCurve, centre: NDArray, count: int, spacing: float, options: UpperLayerOptions
+    curve: PatternCurve,
+    centre: NDArray,
+    count: int,
+    spacing: float,
+    options: UpperLayerOptions,
+    anchors: NDArray | None = None,
+    band: tuple[float, float, float] = (0.0, np.inf, 0.0),
+    obstacles: NDArray | None = None,
 ) -> tuple[NDArray, list[PatternCurve]]:
-    """Slots of one pattern (count, 2) and its outer rings, at least ``spacing`` apart."""
+    """Slots of one pattern (count, 2) and its further rings, at least ``spacing`` apart.
+
+    Rings are the curve offset by multiples of the spacing: outward, then inward, while they
+    stay within ``band`` = (d_min, d_max, d_obs_min) (m) of the ``anchors`` (its targets;
+    default the centre) and no nearer the ``obstacles`` than d_obs_min or the curve itself;
+    past that, further outward. Robots are shared
+    among rings in proportion to length.
+    """
+    anchors = np.reshape(centre if anchors is None or len(anchors) == 0 else anchors, (-1, 2))
+    obstacles = np.zeros((0, 2)) if obstacles is None else np.reshape(obstacles, (-1, 2))
+    # a ring may not come nearer an obstacle than d_obs_min, or than the curve itself does
+    clearance = float(_distances(curve.samples, obstacles).min())
+    band = (band[0], band[1], min(band[2], clearance))
+    step = spacing * ARC_PER_CHORD
     rings = [curve]
+    outward, inward = curve, curve
+    inward_open = True
     while sum(capacity(ring, spacing) for ring in rings) < count and len(rings) < MAX_RINGS:
-        rings.append(outer_ring(rings[-1], centre, spacing * ARC_PER_CHORD, options))
+        further = offset_ring(outward, centre, step, options)
+        if not _in_band(further, anchors, band, obstacles) and inward_open:
+            nearer = offset_ring(inward, centre, -step, options)
+            if _in_band(nearer, anchors, band, obstacles) and nearer.length > step:
+                rings.append(nearer)
+                inward = nearer
+                continue
+            inward_open = False
+        rings.append(further)
+        outward = further
     shares = _capped_shares(
         np.array([ring.length for ring in rings]),
         np.array([capacity(ring, spacing) for ring in rings]),
