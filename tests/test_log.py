@@ -331,6 +331,7 @@ def _start_long_run(tmp_path):
     return process, log
 
 
+@pytest.mark.slow  # a long CLI run in a subprocess
 def test_sigkill_leaves_a_file_readable_up_to_the_kill(tmp_path):
     process, log = _start_long_run(tmp_path)
     process.send_signal(signal.SIGKILL)
@@ -347,6 +348,7 @@ def test_sigkill_leaves_a_file_readable_up_to_the_kill(tmp_path):
     assert times == sorted(times)
 
 
+@pytest.mark.slow  # a long CLI run in a subprocess
 def test_sigint_finishes_the_file_and_exits_130(tmp_path):
     process, log = _start_long_run(tmp_path)
     process.send_signal(signal.SIGINT)
@@ -359,6 +361,7 @@ def test_sigint_finishes_the_file_and_exits_130(tmp_path):
         assert summary is not None and summary.statistics.message_count > 50
 
 
+@pytest.mark.slow  # a long CLI run in a subprocess
 def test_sigterm_finishes_the_file_too(tmp_path):
     process, log = _start_long_run(tmp_path)
     process.send_signal(signal.SIGTERM)

@@ -88,9 +88,12 @@ def test_the_heading_error_wraps_round_the_short_way():
 
 
 def test_commands_slower_than_the_arrival_speed_stop_the_wheels():
-    left, right = _rims([[0.019, 0.0], [0.0, 0.021]], [0.0, 0.0], arrival_speed=0.02)
+    """Slower than 0.02 m/s stops; exactly 0.02 m/s (not slower) still moves."""
+    commands = [[0.019, 0.0], [0.0, 0.021], [0.02, 0.0]]
+    left, right = _rims(commands, [0.0, 0.0, 0.0], arrival_speed=0.02)
     assert left[0] == right[0] == 0.0
     assert right[1] > 0.0 > left[1]
+    assert left[2] == right[2] == pytest.approx(0.02)
 
 
 # Eqs. 13-17 --------------------------------------------------------------------------------

@@ -38,6 +38,7 @@ def test_every_scene_has_a_golden_record():
     assert sorted(GOLDEN) == SCENE_NAMES
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENE_NAMES)
 def test_scene_meets_its_thresholds(name, scene_metrics):
     metrics = scene_metrics(name)
@@ -53,6 +54,7 @@ def test_scene_meets_its_thresholds(name, scene_metrics):
         assert metrics["min_obstacle_clearance"] is None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENE_NAMES)
 def test_scene_stays_near_its_golden_metrics(name, scene_metrics):
     metrics = golden_view(scene_metrics(name))
@@ -64,6 +66,7 @@ def test_scene_stays_near_its_golden_metrics(name, scene_metrics):
     assert not drifted, f"{name}: (now, golden) outside tolerance: {drifted}"
 
 
+@pytest.mark.slow
 def test_same_scene_and_seed_give_identical_metrics(scene_metrics):
     first = dict(scene_metrics("single_target"))
     second = run_job(SCENES / "single_target.toml")
@@ -81,6 +84,7 @@ def test_another_seed_gives_another_run():
     assert not np.allclose(starts[0], starts[1])
 
 
+@pytest.mark.slow
 def test_survivors_close_the_ring_after_failures():
     scene = load_scene(SCENES / "robot_failures.toml")
     metrics = MetricsObserver()
@@ -93,6 +97,7 @@ def test_survivors_close_the_ring_after_failures():
     assert len(simulation.controller.leading_pattern.slots) == 15
 
 
+@pytest.mark.slow
 def test_fig5_adaptive_pattern_keeps_clear_of_the_obstacle_and_entraps():
     scene = load_scene(SCENES / "fig4_two_targets_moving_obstacle.toml")
     adaptive, lower_only = fig5_contrast(scene).values()
