@@ -102,9 +102,7 @@ def run_one(spec: RunSpec, log_path: str | None = None, timeout: float | None = 
         metrics["scene_name"] = metrics.pop("scene", None)
         row.update(metrics)
         row["success"] = succeeded(metrics, spec.max_speed)
-    except Exception as error:  # every failure is recorded in its row
+    except Exception as error:  # every failure is recorded in its row; a log stays, cut short
         row["error"] = _one_line(error)
-        if log_path:
-            Path(log_path).unlink(missing_ok=True)
     row["scene_text"] = spec.scene_text
     return row
