@@ -301,7 +301,9 @@ def _add_sweep_commands(commands) -> None:
 
     report = commands.add_parser("sweep-report", help="a sweep's results table, grouped")
     report.add_argument("directory", help="the sweep's --out folder")
-    report.add_argument("--by", help="group by this column (a grid field, scene or seed)")
+    report.add_argument(
+        "--by", help="group by this column (a grid field, scene or seed; several: a,b)"
+    )
     report.add_argument(
         "--plot",
         nargs="?",
@@ -310,6 +312,8 @@ def _add_sweep_commands(commands) -> None:
         help="also draw success rate and metrics against --by (default FILE: DIR/report.png)",
     )
     report.set_defaults(handler=_sweep_report)
+
+
 def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 

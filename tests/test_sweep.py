@@ -279,6 +279,9 @@ def test_sweep_report_groups_by_a_grid_field_and_plots(local_sweep, tmp_path):
     assert set(body) == {"default", "paper"}
     assert all(line.split("|")[2].strip() == "6" for line in body.values())
     assert plot.stat().st_size > 0
+    both = ehgrn("sweep-report", out, "--by", "scene,pattern.params").stdout.strip().splitlines()
+    assert both[0].startswith("| scene / pattern.params |")
+    assert len(both) == 2 + 6 and all(line.split("|")[2].strip() == "2" for line in both[2:])
     bad = ehgrn("sweep-report", out, "--by", "swarm.colour")
     assert bad.returncode == 2 and "swarm.colour" in bad.stderr
 

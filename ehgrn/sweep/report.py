@@ -45,11 +45,18 @@ def _number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def fields_of(by: str | None) -> list[str]:
+    """``--by`` names one column, or several joined by commas (``scene,pattern.params``)."""
+    return [name.strip() for name in by.split(",") if name.strip()] if by else []
+
+
 def group_rows(rows: list[dict], by: str | None) -> dict[str, dict]:
-    """Per group (value of ``by``, or "all"): runs, successes, interval, median and worst."""
+    """Per group (values of the ``by`` columns, or "all"): runs, successes, interval, median
+    and worst of each metric."""
+    fields = fields_of(by)
     groups: dict[str, list[dict]] = {}
     for row in rows:
-        key = "all" if by is None else str(row.get(by))
+        key = " / ".join(str(row.get(name)) for name in fields) if fields else "all"
         groups.setdefault(key, []).append(row)
     table = {}
     for key, members in groups.items():
@@ -77,16 +84,17 @@ def load_report(directory: str | Path, by: str | None = None) -> dict[str, dict]
     rows = read_rows(directory)
     if not rows:
         raise InputError(str(Path(directory) / RESULTS), "results", "holds no runs")
-    if by is not None and by not in rows[0]:
-        known = [k for k in rows[0] if "." in k or k in ("scene", "seed")]
-        raise InputError(str(directory), "--by", f"{by!r} is not a column (try {', '.join(known)})")
+    for name in fields_of(by):
+        if name not in rows[0]:
+            known = ", ".join(k for k in rows[0] if "." in k or k in ("scene", "seed"))
+            raise InputError(str(directory), "--by", f"{name!r} is not a column (try {known})")
     return group_rows(rows, by)
 
 
 def format_report(table: dict[str, dict], by: str | None) -> str:
     """A Markdown table: one line per group."""
     names = [n for n in METRICS if any(n in group["metrics"] for group in table.values())]
-    header = [by or "group", "runs", "errors", "success (95 % CI)"]
+    header = [" / ".join(fields_of(by)) or "group", "runs", "errors", "success (95 % CI)"]
     header += [f"{name} median / worst" for name in names]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for key in sorted(table, key=_sort_key):
