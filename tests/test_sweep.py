@@ -403,6 +403,7 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_a_ray_instance_the_sweep_started(tmp_path):
     sweep = write_tiny_sweep(tmp_path, seeds=(0, 1, 2, 3))
     out = tmp_path / "out"
