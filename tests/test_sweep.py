@@ -419,3 +419,24 @@ def test_ctrl_c_stops_a_ray_instance_the_sweep_started(tmp_path):
         time.sleep(0.1)
     assert not [pid for pid in started if alive(pid)]
     assert 1 <= len(read_rows(out)) < 24
+
+
+def test_a_worker_that_dies_gives_one_error_row_and_the_sweep_goes_on(tmp_path):
+    sweep = write_tiny_sweep(tmp_path, seeds=(0, 1, 2, 3))
+    out = tmp_path / "out"
+    process = start_sweep(sweep, out)
+    wait_for_rows(out, process)
+    workers = [
+        pid
+        for pid in descendants(process.pid)
+        if b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes()
+        and b"resource_tracker" not in Path(f"/proc/{pid}/cmdline").read_bytes()
+    ]
+    assert len(workers) == 1
+    os.kill(workers[0], signal.SIGKILL)  # as the OOM killer would
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    rows = read_rows(out)
+    assert sorted(row["run"] for row in rows) == sorted(spec.run for spec in load_sweep(sweep).runs)
+    errors = [row["error"] for row in rows if row["error"] is not None]
+    assert errors == ["worker process died (exit code -9)"]

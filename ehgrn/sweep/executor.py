@@ -18,6 +18,12 @@ class Finished:
     log: bytes | None = None
 
 
+def error_row(spec: RunSpec, message: str) -> dict:
+    """The row of a run that produced none (its worker or node died, or it was killed)."""
+    row = {"run": spec.run, "scene": spec.scene, "seed": spec.seed, **spec.grid}
+    return {**row, "success": False, "error": message, "scene_text": spec.scene_text}
+
+
 class Executor(ABC):
     """Runs ``RunSpec``s somewhere; ``close`` stops whatever it started."""
 

@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from ehgrn.errors import InputError
-from ehgrn.sweep.executor import Executor, Finished
+from ehgrn.sweep.executor import Executor, Finished, error_row
 from ehgrn.sweep.spec import RunSpec
 from ehgrn.sweep.threads import THREAD_ENV
 
@@ -82,10 +82,8 @@ class RayExecutor(Executor):
             try:
                 row, log = self.ray.get(ready[0])
             except self.ray.exceptions.RayError as error:  # the task or its node died
-                row = {"run": spec.run, "scene": spec.scene, "seed": spec.seed, **spec.grid}
                 message = " ".join(str(error).split())[:300]
-                row.update(success=False, error=f"{type(error).__name__}: {message}")
-                row["scene_text"], log = spec.scene_text, None
+                row, log = error_row(spec, f"{type(error).__name__}: {message}"), None
             yield Finished(row, log)
 
     def close(self, interrupted: bool = False) -> None:
