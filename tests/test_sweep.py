@@ -264,7 +264,9 @@ def test_a_run_over_its_timeout_becomes_an_error_row(tmp_path):
     results = run_sweep(sweep, tmp_path / "out", workers=1, run_timeout=0.2)
     rows = results.rows
     assert len(rows) == 2
-    assert all("timed out after 0.2 s" in row["error"] and not row["success"] for row in rows)
+    errors = [row["error"] for row in rows]
+    assert all("timed out after 0.2 s" in (e or "") for e in errors), errors
+    assert not any(row["success"] for row in rows)
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["succeeded"] == 0
 
 

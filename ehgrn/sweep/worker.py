@@ -1,5 +1,8 @@
 """One run of a sweep, as every executor runs it: scene text in, one results row out.
 
+Everything a run needs is imported with this module, before any run's deadline starts (an
+alarm inside an import would leave a half-imported module behind).
+
 A run that fails (physics blow-up, time-out, any exception) becomes a row with its one-line
 ``error``; the sweep goes on.
 """
@@ -12,7 +15,12 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from ehgrn.observers.mcap_log import McapLogger
+from ehgrn.observers.metrics_observer import MetricsObserver
+from ehgrn.scene import parse_scene
+from ehgrn.sim.simulation import Simulation
 from ehgrn.sweep.spec import RunSpec
+from ehgrn.upper.genome import genome_from_dict
 
 #: Collisions allowed per 20 robots, and the speed margin over the cap (contract section 6).
 COLLISIONS_PER_20 = 3
@@ -66,12 +74,6 @@ def _one_line(error: BaseException) -> str:
 
 def simulate(spec: RunSpec, log_path: str | Path | None = None) -> dict:
     """The metrics of one run; with ``log_path`` its MCAP log is written there."""
-    from ehgrn.observers.mcap_log import McapLogger
-    from ehgrn.observers.metrics_observer import MetricsObserver
-    from ehgrn.scene import parse_scene
-    from ehgrn.sim.simulation import Simulation
-    from ehgrn.upper.genome import genome_from_dict
-
     scene = parse_scene(spec.scene_text, spec.source)
     genome = genome_from_dict(spec.genome, spec.source)
     metrics = MetricsObserver()
