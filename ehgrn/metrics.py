@@ -80,6 +80,27 @@ def tracking_error(sample: MetricSample) -> float:
     )
 
 
+def sample_metrics(sample: MetricSample, d_min: float, d_max: float) -> dict:
+    """The run's metrics at one sample, for plotting them over time (the ``/metrics``
+    channel): the same functions as ``compute_metrics``, on this sample alone. A metric
+    added later adds its per-sample value here. NaN becomes ``None`` (JSON has no NaN)."""
+    gaps = largest_gaps(sample.positions, sample.target_positions, 2 * d_max)
+    error = tracking_error(sample)
+    return {
+        "time": float(sample.time),
+        "entrapment_ratio": entrapped_fraction(
+            sample.positions, sample.target_positions, d_min, d_max
+        ),
+        "max_gap_deg": float(gaps.max()),
+        "caged": bool(np.all(gaps < 90.0)),
+        "tracking_error": error if np.isfinite(error) else None,
+        "min_obstacle_clearance": sample.min_clearance_since_last,
+        "pattern_count": int(sample.pattern_count),
+        "robot_contacts": int(sample.new_robot_contacts),
+        "max_speed": float(sample.max_speed_since_last),
+    }
+
+
 def compute_metrics(
     samples: Sequence[MetricSample],
     scene_name: str,
@@ -88,8 +109,12 @@ def compute_metrics(
     d_max: float,
     has_obstacles: bool,
     wall_time: float | None = None,
+    complete: bool = True,
 ) -> dict:
-    """Every key of the contract's section 3, plus per-target gaps and time in band."""
+    """Every key of the contract's section 3, plus per-target gaps and time in band.
+
+    A run cut short (``complete`` false, contract section 7) passes its simulated time as
+    ``duration``: the final window is then the last quarter of what was simulated."""
     if not samples:
         raise ValueError("no samples to compute metrics from")
     times = np.array([s.time for s in samples])
@@ -131,6 +156,7 @@ def compute_metrics(
         "gap_deg_per_target": [float(g) for g in gaps],
         "time_in_band": float(np.mean(in_band)),
         "samples": len(samples),
+        "complete": bool(complete),
     }
     if wall_time is not None:
         metrics["wall_time"] = float(wall_time)
