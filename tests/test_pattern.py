@@ -100,11 +100,6 @@ def test_a_single_candidate_point_gives_no_curve_and_no_crash():
     assert fit_curve(ordered, True, UpperLayerOptions()) is None
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known bug (issue 15, for `upper`): the 8 isolated peak cells of a ring become 8 "
-    "clusters of one point (band_components), none of which fits a curve, so no slot is made",
-)
 def test_a_handful_of_candidates_still_gives_a_full_set_of_slots():
     options = UpperLayerOptions(candidate_fraction=1.0)
     result = generate_patterns([[0, 0]], [], PAPER, 20, options=options)

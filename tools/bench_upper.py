@@ -50,6 +50,37 @@ def main() -> None:
         ms, cells, patterns = median_ms(targets, [], UpperLayerOptions(), repeats)
         print(f"{count:32d} | {cells:6d} | {patterns:8d} | {ms:9.1f}")
     moved_one(repeats)
+    curve_fit(repeats)
+
+
+def curve_fit(repeats: int) -> None:
+    """One curve fit with its 64-sample arc-length table and 20 slots: geomdl's pure-Python
+    least squares and evaluation (the earlier code) against the scipy fit, on the same band."""
+    from geomdl import fitting
+
+    from ehgrn.upper.nurbs import fit_curve, ordered_band
+    from ehgrn.upper.slots import curve_slots
+
+    options = UpperLayerOptions()
+    band = generate_patterns([[-1.5, 0.0], [1.5, 0.0]], [], preset("default"), 20)
+    ordered, _ = ordered_band(band.candidate_points, np.zeros(2), options)
+    closed_points = np.vstack([ordered, ordered[:1]]).tolist()
+
+    def with_geomdl() -> None:
+        spline = fitting.approximate_curve(closed_points, 3, ctrlpts_size=12)
+        spline.evaluate_list(np.linspace(0.0, 1.0, 64).tolist())
+        spline.evaluate_list(np.linspace(0.0, 1.0, 20).tolist())
+
+    def with_scipy() -> None:
+        curve_slots(fit_curve(ordered, True, options), 20)
+
+    for name, work in (("geomdl", with_geomdl), ("scipy", with_scipy)):
+        times = []
+        for _ in range(repeats):
+            started = time.perf_counter()
+            work()
+            times.append(time.perf_counter() - started)
+        print(f"curve fit + 64 samples + 20 slots, {name}: median {1000 * np.median(times):.2f} ms")
 
 
 def moved_one(repeats: int) -> None:

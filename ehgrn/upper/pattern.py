@@ -241,8 +241,7 @@ def generate_patterns(
             options.slot_spacing,
             options,
             anchors=targets[enclosed],
-            band=(requirement.d_min, requirement.d_max, requirement.d_obs_min),
-            obstacles=obstacles,
+            band=(requirement.d_min, requirement.d_max),
         )
         patterns.append(Pattern(curve, slots, enclosed, tuple(rings)))
     points = np.vstack([result.candidate_points for result in results])
@@ -308,10 +307,23 @@ def _cluster(
             sample_size=options.clustering_sample,
         )
         curves = _fit_curves(points, labels, own, members, options, scale)
+        if not curves and len(points):
+            curves = (_whole_band_curve(points, own, near, members, options, requirement, scale),)
         result = _ClusterResult(field_, points, labels, curves)
     if cache is not None:
         cache.put(key, result)
     return result
+
+
+def _whole_band_curve(points, own, near, members, options, requirement, scale) -> tuple:
+    """When no k-means cluster of a band holds enough points for a curve (a few isolated
+    peak cells), one curve through all of them, or the scene's ring if even that fails."""
+    centre = own.mean(axis=0)
+    ordered, closed = ordered_band(points, centre, options, scale.band_width)
+    curve = fit_curve(ordered, closed, options)
+    if curve is None:
+        curve = degenerate_ring(own, near, requirement, options.curve_samples)
+    return curve, centre, members.astype(np.int64)
 
 
 def _fit_curves(

@@ -86,19 +86,10 @@ def _dense(options: UpperLayerOptions) -> UpperLayerOptions:
     return replace(options, control_points=max(options.control_points, 24))
 
 
-def _distances(points: NDArray, sources: NDArray) -> NDArray:
-    """Distance (m) of each point to its nearest source (inf without sources)."""
-    if len(sources) == 0:
-        return np.full(len(points), np.inf)
-    return np.hypot(*(points[:, None, :] - sources[None]).transpose(2, 0, 1)).min(axis=1)
-
-
-def _in_band(curve: PatternCurve, anchors: NDArray, band: tuple[float, float, float], obstacles):
-    """Every sample of the curve within [d_min, d_max] (m) of its nearest anchor and at least
-    d_obs_min from every obstacle."""
-    gaps = _distances(curve.samples, anchors)
-    clear = _distances(curve.samples, obstacles) >= band[2]
-    return bool(np.all((gaps >= band[0]) & (gaps <= band[1]) & clear))
+def _in_band(curve: PatternCurve, anchors: NDArray, band: tuple[float, float]) -> bool:
+    """Every sample of the curve within [d_min, d_max] (m) of its nearest anchor."""
+    gaps = np.hypot(*(curve.samples[:, None, :] - anchors[None]).transpose(2, 0, 1)).min(axis=1)
+    return bool(np.all((gaps >= band[0]) & (gaps <= band[1])))
 
 
 def ring_slots(
@@ -108,31 +99,26 @@ def ring_slots(
     spacing: float,
     options: UpperLayerOptions,
     anchors: NDArray | None = None,
-    band: tuple[float, float, float] = (0.0, np.inf, 0.0),
-    obstacles: NDArray | None = None,
+    band: tuple[float, float] = (0.0, np.inf),
 ) -> tuple[NDArray, list[PatternCurve]]:
     """Slots of one pattern (count, 2) and its further rings, at least ``spacing`` apart.
 
     Rings are the curve offset by multiples of the spacing: outward, then inward, while they
-    stay within ``band`` = (d_min, d_max, d_obs_min) (m) of the ``anchors`` (its targets;
-    default the centre) and no nearer the ``obstacles`` than d_obs_min or the curve itself;
-    past that, further outward. Robots are shared
+    stay within ``band`` = (d_min, d_max) (m) of the ``anchors`` (its targets; default the
+    centre); past that, further outward. (They may come nearer an obstacle than d_obs_min:
+    measured, entrapment 0.98 against 0.72 when they may not; docs/model.md.) Robots are shared
     among rings in proportion to length.
     """
     anchors = np.reshape(centre if anchors is None or len(anchors) == 0 else anchors, (-1, 2))
-    obstacles = np.zeros((0, 2)) if obstacles is None else np.reshape(obstacles, (-1, 2))
-    # a ring may not come nearer an obstacle than d_obs_min, or than the curve itself does
-    clearance = float(_distances(curve.samples, obstacles).min())
-    band = (band[0], band[1], min(band[2], clearance))
     step = spacing * ARC_PER_CHORD
     rings = [curve]
     outward, inward = curve, curve
     inward_open = True
     while sum(capacity(ring, spacing) for ring in rings) < count and len(rings) < MAX_RINGS:
         further = offset_ring(outward, centre, step, options)
-        if not _in_band(further, anchors, band, obstacles) and inward_open:
+        if not _in_band(further, anchors, band) and inward_open:
             nearer = offset_ring(inward, centre, -step, options)
-            if _in_band(nearer, anchors, band, obstacles) and nearer.length > step:
+            if _in_band(nearer, anchors, band) and nearer.length > step:
                 rings.append(nearer)
                 inward = nearer
                 continue
