@@ -21,7 +21,7 @@ from ehgrn.upper.genome import decode
 from ehgrn.upper.grid import SceneScale, cluster_grid, nearby_obstacles, target_clusters
 from ehgrn.upper.morphogen import morphogen_steady
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-from ehgrn.upper.proteins import protein_field
+from ehgrn.upper.proteins import protein_on_grid
 
 MEMBERS_PER_PASS = 8
 
@@ -49,8 +49,8 @@ def prepare(
         target_term, obstacle_term = point_costs(cells, targets, obstacles, requirement)
         prepared.append(
             PreparedCluster(
-                protein_field(cells, targets[members], scale.target_sigma).astype(np.float32),
-                protein_field(cells, near, scale.obstacle_sigma).astype(np.float32),
+                protein_on_grid(grid, targets[members], scale.target_sigma).astype(np.float32),
+                protein_on_grid(grid, near, scale.obstacle_sigma).astype(np.float32),
                 target_term,
                 obstacle_term,
             )

@@ -27,7 +27,7 @@ from ehgrn.upper.grid import SceneScale, cluster_grid, nearby_obstacles, target_
 from ehgrn.upper.morphogen import morphogen_steady
 from ehgrn.upper.nurbs import PatternCurve, fit_curve, ordered_band
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-from ehgrn.upper.proteins import Grid, protein_field
+from ehgrn.upper.proteins import Grid, protein_on_grid
 from ehgrn.upper.slots import min_spacing, ring_slots, share_slots
 
 
@@ -182,10 +182,9 @@ def morphogen_field(
         grid = cluster_grid(targets, scale)
     elif not np.all(grid.contains(targets)):
         raise ValueError("a target lies outside the given grid")
-    cells = grid.cell_centres()
     morphogen = morphogen_steady(
-        protein_field(cells, targets, scale.target_sigma),
-        protein_field(cells, obstacles, scale.obstacle_sigma),
+        protein_on_grid(grid, targets, scale.target_sigma),
+        protein_on_grid(grid, obstacles, scale.obstacle_sigma),
         genome.theta,
         genome.regulation,
         genome.logic,

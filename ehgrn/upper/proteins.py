@@ -74,3 +74,18 @@ def protein_field(cells: FloatArray, sources: NDArray, sigma: float) -> FloatArr
         squared = np.sum((cells - source) ** 2, axis=1)
         absent *= 1.0 - np.exp(-squared / (2.0 * sigma**2))
     return 1.0 - absent
+
+
+def protein_on_grid(grid: Grid, sources: NDArray, sigma: float) -> FloatArray:
+    """``protein_field`` at every cell centre of ``grid`` (row-major), computed with the
+    Gaussian's separability: per source an outer product of two 1-D profiles, not one
+    exponential per cell (equal to ``protein_field`` to rounding)."""
+    sources = np.asarray(sources, dtype=float).reshape(-1, 2)
+    xs = grid.x0 + grid.resolution * np.arange(grid.nx)
+    ys = grid.y0 + grid.resolution * np.arange(grid.ny)
+    absent = np.ones(grid.shape)
+    for x, y in sources:
+        along_y = np.exp(-((ys - y) ** 2) / (2.0 * sigma**2))
+        along_x = np.exp(-((xs - x) ** 2) / (2.0 * sigma**2))
+        absent -= absent * np.multiply.outer(along_y, along_x)
+    return 1.0 - absent.ravel()
