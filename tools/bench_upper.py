@@ -27,7 +27,9 @@ def median_ms(targets, obstacles, options, repeats: int) -> tuple[float, int, in
         started = time.perf_counter()
         result = generate_patterns(targets, obstacles, genome, 20, options=options)
         times.append(time.perf_counter() - started)
-    return 1000 * float(np.median(times)), result.grid.nx * result.grid.ny, len(result.patterns)
+    grids = [cluster.grid for cluster in getattr(result, "clusters", [])] or [result.grid]
+    cells = sum(grid.nx * grid.ny for grid in grids)  # over every cluster's grid
+    return 1000 * float(np.median(times)), cells, len(result.patterns)
 
 
 def main() -> None:
