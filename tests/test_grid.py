@@ -13,6 +13,7 @@ from ehgrn.upper.grid import MAX_CELLS, check_grid, target_clusters
 from ehgrn.upper.nurbs import circular_arc, fit_curve, ordered_band
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import ClusterCache, generate_patterns
+from ehgrn.upper.proteins import Grid, protein_field, protein_on_grid
 
 PRESETS = ["default", "paper"]
 SPAWN = "spawn = { center = [0.0, 0.0], radius = 1.0 }"
@@ -200,3 +201,11 @@ def test_min_slot_spacing_is_the_smallest_over_the_run_within_one_pattern():
     assert metrics["min_slot_spacing"] == pytest.approx(0.5)
     assert compute_metrics(samples[:2], "s", 0.2, 2.0, 4.0, False)["min_slot_spacing"] == 1.0
     assert compute_metrics([samples[1]], "s", 0.2, 2.0, 4.0, False)["min_slot_spacing"] is None
+
+
+def test_separable_protein_on_a_grid_equals_the_per_cell_field():
+    grid = Grid.covering(np.array([[-1.5, 0.0], [1.5, 2.0]]), 3.0, 0.25)
+    sources = np.array([[-1.5, 0.0], [1.5, 2.0], [0.3, -0.7]])
+    expected = protein_field(grid.cell_centres(), sources, 1.1)
+    np.testing.assert_allclose(protein_on_grid(grid, sources, 1.1), expected, atol=1e-14)
+    assert np.all(protein_on_grid(grid, np.zeros((0, 2)), 1.1) == 0)
