@@ -1,4 +1,5 @@
 import json
+import os
 import subprocess
 import sys
 
@@ -215,16 +216,18 @@ def test_ctrl_c_keeps_the_best_genome_and_the_run_resumes(tmp_path):
         "--parents",
         "8",
         "--workers",
-        "1",
+        "2",  # Ctrl-C reaches the workers too: none may print a traceback
         "--out",
         str(out),
     ]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
     deadline = time.monotonic() + 600  # generous: the state is waited for, not a time
     while not checkpoint.exists() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert checkpoint.exists(), "no generation finished"
-    process.send_signal(signal.SIGINT)
+    os.killpg(process.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
     assert b"Traceback" not in stderr and len(stderr.decode().strip().splitlines()) == 1

@@ -22,9 +22,26 @@ import time
 from collections import Counter
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tests.fuzz_cases import GROUPS, all_cases, make_source_log, run_case  # noqa: E402
+def _load_cases():
+    """tests/fuzz_cases.py of this checkout, while ``ehgrn`` comes from PYTHONPATH."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "tests" / "fuzz_cases.py"
+    spec = importlib.util.spec_from_file_location("fuzz_cases", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["fuzz_cases"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+_CASES = _load_cases()
+GROUPS, all_cases, make_source_log, run_case = (
+    _CASES.GROUPS,
+    _CASES.all_cases,
+    _CASES.make_source_log,
+    _CASES.run_case,
+)
 
 MEMORY_LIMIT = 4 << 30  # bytes per case
 
@@ -66,6 +83,9 @@ def main() -> None:
     parser.add_argument("--sample", type=int, help="only this many scene mutants (seeded)")
     parser.add_argument("--json", help="write every case's outcome here")
     arguments = parser.parse_args()
+    import ehgrn
+
+    print(f"testing {Path(ehgrn.__file__).parent}", flush=True)
     cases = all_cases(sample=arguments.sample, seed=13)
     with tempfile.TemporaryDirectory(prefix="ehgrn-fuzz-") as scratch:
         source = make_source_log(Path(scratch) / "source.mcap")
