@@ -14,7 +14,7 @@ from pathlib import Path
 
 import tomli_w
 
-from ehgrn.errors import InputError
+from ehgrn.errors import InputError, check_nesting
 from ehgrn.scene import Scene, parse_scene
 from ehgrn.upper.genome import PRESETS
 
@@ -25,6 +25,7 @@ _SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_-]*)(?:\[(\d+)\])?$")
 def parse_value(text: str) -> object:
     """A command-line value read as a TOML value (``40`` int, ``0.2`` float, ``[1, 2]`` list,
     ``true``); anything that is not one (``paper``) is taken as a bare string."""
+    check_nesting(text, "command line", "--set")  # issue 13: no RecursionError traceback
     try:
         return tomllib.loads(f"value = {text}")["value"]
     except tomllib.TOMLDecodeError:

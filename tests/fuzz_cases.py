@@ -641,6 +641,8 @@ def argument_cases() -> list[Case]:
         ),
         case("--snapshot-size 0x0", ["run", scene, "--snapshot-size", "0x0"]),
         case("--snapshot-size abc", ["replay", "x.mcap", "--snapshot-size", "abc"]),
+        case("run --set deep nesting", ["run", scene, "--set", "swarm.count=" + "[" * 5000]),
+        case("run --set unknown field", ["run", scene, "--set", "swarm.colour=1"]),
         case("unknown command", ["fly"]),
         case("unknown flag", ["run", scene, "--fast"]),
         case("run without scene", ["run"]),
