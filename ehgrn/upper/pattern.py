@@ -27,7 +27,7 @@ from ehgrn.upper.grid import SceneScale, cluster_grid, nearby_obstacles, target_
 from ehgrn.upper.morphogen import morphogen_steady
 from ehgrn.upper.nurbs import PatternCurve, fit_curve, ordered_band
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-from ehgrn.upper.proteins import Grid, protein_field
+from ehgrn.upper.proteins import Grid, protein_on_grid
 from ehgrn.upper.slots import min_spacing, ring_slots, share_slots
 
 
@@ -182,10 +182,9 @@ def morphogen_field(
         grid = cluster_grid(targets, scale)
     elif not np.all(grid.contains(targets)):
         raise ValueError("a target lies outside the given grid")
-    cells = grid.cell_centres()
     morphogen = morphogen_steady(
-        protein_field(cells, targets, scale.target_sigma),
-        protein_field(cells, obstacles, scale.obstacle_sigma),
+        protein_on_grid(grid, targets, scale.target_sigma),
+        protein_on_grid(grid, obstacles, scale.obstacle_sigma),
         genome.theta,
         genome.regulation,
         genome.logic,
@@ -241,8 +240,7 @@ def generate_patterns(
             options.slot_spacing,
             options,
             anchors=targets[enclosed],
-            band=(requirement.d_min, requirement.d_max, requirement.d_obs_min),
-            obstacles=obstacles,
+            band=(requirement.d_min, requirement.d_max),
         )
         patterns.append(Pattern(curve, slots, enclosed, tuple(rings)))
     points = np.vstack([result.candidate_points for result in results])
@@ -308,10 +306,23 @@ def _cluster(
             sample_size=options.clustering_sample,
         )
         curves = _fit_curves(points, labels, own, members, options, scale)
+        if not curves and len(points):
+            curves = (_whole_band_curve(points, own, near, members, options, requirement, scale),)
         result = _ClusterResult(field_, points, labels, curves)
     if cache is not None:
         cache.put(key, result)
     return result
+
+
+def _whole_band_curve(points, own, near, members, options, requirement, scale) -> tuple:
+    """When no k-means cluster of a band holds enough points for a curve (a few isolated
+    peak cells), one curve through all of them, or the scene's ring if even that fails."""
+    centre = own.mean(axis=0)
+    ordered, closed = ordered_band(points, centre, options, scale.band_width)
+    curve = fit_curve(ordered, closed, options)
+    if curve is None:
+        curve = degenerate_ring(own, near, requirement, options.curve_samples)
+    return curve, centre, members.astype(np.int64)
 
 
 def _fit_curves(
