@@ -39,6 +39,52 @@ class Obstacle:
     radius: float  # m
 
 
+# Realism (issue 10): noise, the robot profile, fleeing targets ----------------------------
+@dataclass(frozen=True)
+class Noise:
+    """``[noise]``: what separates a robot's estimates from the truth (all 0: ideal robots)."""
+
+    localisation: float = 0.0  # m, std per axis of a robot's own position estimate
+    heading: float = 0.0  # rad, std of its heading estimate
+    sensing: float = 0.0  # m, std per axis of each sensed target, obstacle and neighbour
+    packet_loss: float = 0.0  # probability in [0, 1) that one radio message is lost
+    latency: float = 0.0  # s, radio delay, rounded to whole control periods
+
+
+@dataclass(frozen=True)
+class Profile:
+    """``[swarm] profile``: a robot's limits and its sensors' default noise."""
+
+    max_speed: float  # m/s
+    sensing_range: float  # m
+    comm_range: float  # m
+    noise: Noise
+
+
+#: "paper": the paper's idealised robots. "epuck": a real e-puck (values sourced in
+#: models/README.md): 6.28 rad/s on 20.5 mm wheels, the range-and-bearing board's reach and
+#: noise for sensing and radio.
+PROFILES = {
+    "paper": Profile(max_speed=0.8, sensing_range=10.0, comm_range=5.0, noise=Noise()),
+    "epuck": Profile(
+        max_speed=0.129,
+        sensing_range=0.8,
+        comm_range=0.8,
+        noise=Noise(localisation=0.01, heading=0.02, sensing=0.02, packet_loss=0.1, latency=0.05),
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Evade:
+    """``evade = { speed, range }``: the target flees the robots within ``range`` (m) at up to
+    ``speed`` (m/s) and ignores its path from then on."""
+
+    speed: float
+    range: float
+
+
+# --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Failure:
     """Robots that stop at ``time`` (s) and stay where they are, as obstacles to the rest."""
@@ -104,6 +150,9 @@ class Scene:
     rates: Rates = field(default_factory=Rates)
     failures: tuple[Failure, ...] = ()
     neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
+    noise: Noise = field(default_factory=Noise)
+    profile: str = "paper"
+    evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
     source: str = "<scene>"
     text: str = ""
 
@@ -288,17 +337,23 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         raise swarm.fail("spawn", "is required (or give positions)")
     if positions is not None and len(positions) != count:
         raise swarm.fail("positions", f"has {len(positions)} rows but count is {count}")
-    sensing_range = swarm.number("sensing_range", 10.0, positive=True)
-    comm_range = swarm.number("comm_range", 5.0, positive=True)
-    max_speed = swarm.number("max_speed", 0.8, positive=True)
+    profile_name = swarm.string("profile", "paper")
+    if profile_name not in PROFILES:
+        raise swarm.fail("profile", f"must be one of {sorted(PROFILES)}, got {profile_name!r}")
+    profile = PROFILES[profile_name]
+    sensing_range = swarm.number("sensing_range", profile.sensing_range, positive=True)
+    comm_range = swarm.number("comm_range", profile.comm_range, positive=True)
+    max_speed = swarm.number("max_speed", profile.max_speed, positive=True)
     neighbourhood_radius = swarm.number("neighbourhood_radius", NEIGHBOURHOOD_RADIUS, positive=True)
     swarm.finish()
 
-    targets = []
+    targets, evade = [], []
     for index, table in enumerate(_table_list(root, "targets", 1)):
         fields = _Fields(table, source, f"targets[{index}]")
+        evade.append(_evade(fields, source, f"targets[{index}].evade"))
         targets.append(_trajectory(fields))
         fields.finish()
+    noise = _noise(root, source, profile.noise)
     obstacles = []
     for index, table in enumerate(_table_list(root, "obstacles", 0)):
         fields = _Fields(table, source, f"obstacles[{index}]")
@@ -369,9 +424,37 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         rates=rates,
         failures=tuple(failures),
         neighbourhood_radius=neighbourhood_radius,
+        noise=noise,
+        profile=profile_name,
+        evade=tuple(evade) if any(e is not None for e in evade) else (),
         source=source,
         text=text,
     )
+
+
+def _noise(root: _Fields, source: str, defaults: Noise) -> Noise:
+    """``[noise]``: each field set overrides the profile's default."""
+    table = _Fields(root.raw("noise", {}), source, "noise")
+    values = {
+        key: table.number(key, getattr(defaults, key), non_negative=True)
+        for key in ("localisation", "heading", "sensing", "packet_loss", "latency")
+    }
+    if values["packet_loss"] >= 1.0:
+        raise table.fail("packet_loss", f"must be in [0, 1), got {values['packet_loss']}")
+    table.finish()
+    return Noise(**values)
+
+
+def _evade(fields: _Fields, source: str, name: str) -> Evade | None:
+    if not fields.has("evade"):
+        return None
+    table = _Fields(fields.raw("evade"), source, name)
+    evade = Evade(
+        speed=table.number("speed", required=True, positive=True),
+        range=table.number("range", required=True, positive=True),
+    )
+    table.finish()
+    return evade
 
 
 def _check_rates(rates: Rates, source: str) -> None:
