@@ -35,3 +35,7 @@ class Sample:
     new_robot_contacts: int
     max_speed_since_last: float  # m/s
     min_clearance_since_last: float | None  # m, robot surface to obstacle surface
+    # What the robots believed (issue 10), beside the truth above
+    estimated_positions: NDArray | None = None  # (N, 2) m, own position estimates
+    estimated_headings: NDArray | None = None  # (N,) rad
+    radio: dict[str, int] | None = None  # messages sent, lost, delayed since the start

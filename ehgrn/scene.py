@@ -152,6 +152,7 @@ class Scene:
     neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
     noise: Noise = field(default_factory=Noise)
     profile: str = "paper"
+    slot_rule: str = "claims"  # "claims" (decentralised), "assignment" (central), "nearest"
     evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
     source: str = "<scene>"
     text: str = ""
@@ -344,6 +345,9 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     sensing_range = swarm.number("sensing_range", profile.sensing_range, positive=True)
     comm_range = swarm.number("comm_range", profile.comm_range, positive=True)
     max_speed = swarm.number("max_speed", profile.max_speed, positive=True)
+    slot_rule = swarm.string("slot_rule", "claims")
+    if slot_rule not in ("claims", "assignment", "nearest"):
+        raise swarm.fail("slot_rule", f"must be claims, assignment or nearest, got {slot_rule!r}")
     neighbourhood_radius = swarm.number("neighbourhood_radius", NEIGHBOURHOOD_RADIUS, positive=True)
     swarm.finish()
 
@@ -426,6 +430,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         neighbourhood_radius=neighbourhood_radius,
         noise=noise,
         profile=profile_name,
+        slot_rule=slot_rule,
         evade=tuple(evade) if any(e is not None for e in evade) else (),
         source=source,
         text=text,

@@ -1,14 +1,19 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
 from ehgrn.errors import SimulationError
-from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
+from ehgrn.lower.controller import ControllerSettings, SwarmController
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.scene import parse_scene
+from ehgrn.sim.radio import Radio
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import preset
+
+from .realism_helpers import Bench
 
 SETTINGS = ControllerSettings(
     max_speed=0.8,
@@ -63,11 +68,10 @@ def test_robots_converge_onto_the_ring_and_keep_apart():
 
 
 def test_diffusion_points_away_from_neighbours_within_reach():
-    positions = np.array([[0.0, 0.0]])
-    sources = np.array([[0.3, 0.0], [0.0, -0.2], [5.0, 5.0]])
-    mask = np.array([[True, True, False]])
-    pushed = diffusion(positions, sources, mask)
-    assert np.allclose(pushed, [[-1.0, 1.0]])
+    positions = np.array([[0.0, 0.0], [9.0, 9.0]])
+    sources = np.array([[0.3, 0.0], [0.0, -0.2]])
+    pushed = diffusion(positions, np.array([0, 0]), sources)
+    assert np.allclose(pushed, [[-1.0, 1.0], [0.0, 0.0]])
 
 
 def test_an_obstacle_inside_r_n_pushes_a_robot_off_its_slot():
@@ -92,35 +96,39 @@ def test_obstacle_near_a_robot_moves_it_in_the_simulation():
     assert metrics["min_obstacle_clearance"] > 0
 
 
-def _chain_sensing(count: int, spacing: float) -> Sensing:
+def _chain(count: int, spacing: float, latency_rounds: int = 0):
     positions = np.column_stack([spacing * np.arange(count), np.zeros(count)])
-    gaps = np.abs(positions[:, None, 0] - positions[None, :, 0])
-    links = gaps <= 5.0
-    np.fill_diagonal(links, False)
-    target = np.array([[-3.0, 0.0]])
-    return Sensing(
-        time=0.0,
-        positions=positions,
-        headings=np.zeros(count),
-        active=np.ones(count, bool),
-        target_positions=target,
-        target_visible=np.linalg.norm(positions - target, axis=1)[:, None] <= 4.0,
-        obstacle_positions=np.zeros((0, 2)),
-        obstacle_radii=np.zeros(0),
-        obstacle_visible=np.zeros((count, 0), bool),
-        radio_links=links,
-    )
+    controller = SwarmController(count, preset("paper"), SETTINGS)
+    radio = Radio(5.0, 0.0, latency_rounds, np.random.default_rng(0))
+    return Bench(controller, positions, np.array([[-3.0, 0.0]]), radio=radio)
+
+
+def _arrivals(bench: Bench, rounds: int) -> np.ndarray:
+    """The first round at which each robot holds a pattern (-1: never)."""
+    arrived = np.full(bench.controller.robot_count, -1)
+    for _ in range(rounds):
+        bench.step()
+        new = (bench.controller.pattern_of >= 0) & (arrived < 0)
+        arrived[new] = bench.round - 1
+    return arrived
 
 
 def test_the_pattern_travels_one_hop_per_control_step():
-    sensing = _chain_sensing(6, 4.5)
-    controller = SwarmController(6, preset("paper"), SETTINGS)
-    controller.update_patterns(sensing)
-    assert controller.organising.tolist() == [True] + [False] * 5
-    for step in range(1, 6):
-        controller.control_step(sensing)
-        assert (controller.pattern_of >= 0).tolist() == [i <= step for i in range(6)]
-    assert np.all(np.isfinite(controller.steering_to))
+    bench = _chain(6, 4.5)
+    arrived = _arrivals(bench, 60)
+    assert bench.controller.organising.tolist() == [True] + [False] * 5
+    assert arrived[0] >= 0
+    assert (arrived - arrived[0]).tolist() == list(range(6))
+    assert np.all(np.isfinite(bench.controller.steering_to))
+
+
+@pytest.mark.parametrize("latency", [1, 3])
+def test_latency_delays_the_pattern_by_exactly_its_control_periods(latency):
+    ideal = _arrivals(_chain(4, 4.5), 80)
+    delayed = _arrivals(_chain(4, 4.5, latency), 80)
+    hop = np.arange(4)
+    assert (delayed - delayed[0]).tolist() == ((1 + latency) * hop).tolist()
+    assert (ideal - ideal[0]).tolist() == hop.tolist()
 
 
 def test_wheel_speeds_respect_the_cap_and_turn_toward_the_command():
@@ -146,33 +154,19 @@ def test_a_physics_blow_up_stops_the_run_with_a_clear_error(monkeypatch, tmp_pat
         simulation.run()
 
 
-def test_organisers_give_every_robot_its_own_slot_where_eq20_alone_bunches_them():
+def test_claims_and_the_central_solve_give_every_robot_its_own_slot_where_eq20_bunches():
     count = 6
     positions = np.column_stack([np.linspace(-1.0, 1.0, count), np.full(count, -5.0)])
-    links = ~np.eye(count, dtype=bool)
-    sensing = Sensing(
-        time=0.0,
-        positions=positions,
-        headings=np.zeros(count),
-        active=np.ones(count, bool),
-        target_positions=np.zeros((1, 2)),
-        target_visible=np.ones((count, 1), bool),
-        obstacle_positions=np.zeros((0, 2)),
-        obstacle_radii=np.zeros(0),
-        obstacle_visible=np.zeros((count, 0), bool),
-        radio_links=links,
-    )
-    import dataclasses
-
     chosen = {}
-    for rule in ("assignment", "nearest"):
+    for rule in ("claims", "assignment", "nearest"):
         controller = SwarmController(
             count, preset("paper"), dataclasses.replace(SETTINGS, slot_rule=rule)
         )
-        controller.update_patterns(sensing)
-        controller.control_step(sensing)
+        bench = Bench(controller, positions, np.zeros((1, 2)), comm_range=10.0, sensing_range=10.0)
+        for _ in range(30):
+            bench.step()
         chosen[rule] = len(np.unique(np.round(controller.steering_to, 6), axis=0))
-    assert chosen["assignment"] == count
+    assert chosen["claims"] == chosen["assignment"] == count
     assert chosen["nearest"] < count
 
 

@@ -1,10 +1,11 @@
 """The swarm's controllers, one per robot, computed for all robots at once.
 
-Contract (ARGoS style): ``reset(rng)``, ``update_patterns(sensing)`` at the upper-layer rate
-and ``control_step(sensing)`` at the control rate. Each robot uses only what it senses
-(targets and obstacles within ``sensing_range``, stopped robots within r_n) and what its
-radio neighbours (within ``comm_range``) told it: their positions and the pattern they hold.
-The controller knows nothing of MuJoCo; only the simulator fills ``Sensing``.
+Contract (ARGoS style): ``reset(rng)``, ``update_patterns(sensing)`` at the upper-layer rate,
+``control_step(sensing)`` at the control rate and ``outbox()`` after it. Each robot uses only
+its estimates (its own pose, the targets, obstacles and neighbours it senses, all noisy) and
+the messages that reached it (``lower/messages.py``): sightings, the leader and robot count,
+the pattern and the slot claims travel one radio hop per control step. The controller knows
+nothing of MuJoCo or of the truth; only the simulator fills ``Sensing``.
 """
 
 from __future__ import annotations
@@ -14,49 +15,49 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
-from ehgrn.geometry import pairwise_distances
+from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, claim_slots
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
-from ehgrn.lower.slots import nearest_slots
+from ehgrn.lower.messages import (
+    NOBODY,
+    Detections,
+    Election,
+    Inbox,
+    NeighbourMemory,
+    first_per_group,
+    merge_sightings,
+    subtree_counts,
+)
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import Pattern, PatternField, generate_patterns
 
 NO_PATTERN = -1
 
+#: Slot rules: "claims" (decentralised, ``lower/claims.py``), "assignment" (a central
+#: minimum-total-squared-distance solve over each pattern's holders, for comparison only),
+#: "nearest" (Eq. 20 alone).
+SLOT_RULES = ("claims", "assignment", "nearest")
+
 
 @dataclass(frozen=True)
 class Sensing:
-    """What the robots' sensors and radios give at one instant (filled by the simulator)."""
+    """What one control step gives the robots: estimates and messages only (no truth).
 
-    time: float  # s
-    positions: NDArray  # (N, 2) m, own localisation
-    headings: NDArray  # (N,) rad
+    Positions are world-frame estimates (m) made from each robot's own noisy pose estimate.
+    """
+
+    time: float  # s, the shared clock
+    positions: NDArray  # (N, 2) m, each robot's estimate of its own position
+    headings: NDArray  # (N,) rad, each robot's estimate of its own heading
     active: NDArray[np.bool_]  # (N,) robots still working (stopped ones neither move nor talk)
-    target_positions: NDArray  # (T, 2) m, readable only where visible
-    target_visible: NDArray[np.bool_]  # (N, T) within sensing range
-    obstacle_positions: NDArray  # (O, 2) m
-    obstacle_radii: NDArray  # (O,) m
-    obstacle_visible: NDArray[np.bool_]  # (N, O) within sensing range
-    radio_links: NDArray[np.bool_]  # (N, N) within comm range, both active, no self-links
-    robot_distances: NDArray | None = None  # (N, N) m, range-and-bearing sensing of robots
-    obstacle_distances: NDArray | None = None  # (N, O) m, to obstacle centres
-
-    def __post_init__(self) -> None:
-        """Distance tables the filler did not supply are derived once, here."""
-        if self.robot_distances is None:
-            object.__setattr__(
-                self, "robot_distances", pairwise_distances(self.positions, self.positions)
-            )
-        if self.obstacle_distances is None:
-            object.__setattr__(
-                self,
-                "obstacle_distances",
-                pairwise_distances(self.positions, self.obstacle_positions),
-            )
+    targets: Detections  # targets each robot senses within its sensing range
+    obstacles: Detections  # obstacles sensed (by their surface) within the sensing range
+    obstacle_radii: NDArray  # (O,) m, known sizes of the obstacles, by id
+    neighbours: Detections  # robots each robot senses within r_n (range and bearing)
+    inbox: Inbox  # the messages that arrived this round
 
 
 @dataclass(frozen=True)
@@ -67,16 +68,22 @@ class ControllerSettings:
     axle_length: float  # m
     wheel_radius: float  # m
     obstacles_in_upper_layer: bool = True
-    #: "assignment": slots assigned by the organisers (minimum total squared distance);
-    #: "nearest": every robot takes its nearest slot, the paper's Eq. 20 alone.
-    slot_rule: str = "assignment"
+    #: one of ``SLOT_RULES``
+    slot_rule: str = "claims"
     #: Wheel rims are commanded to at most (1 - margin) * max_speed: contact dynamics were
     #: measured to carry the body up to 1 % past its rims (docs/model.md).
     speed_margin: float = 0.02
+    #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
+    message_memory: float = 1.0
+    #: rounds the convergecast count must hold still before a leader uses it (it swings
+    #: while the spanning tree rearranges)
+    count_settle_rounds: int = 10
+    #: s, a child counts toward its parent's subtree only if heard this recently
+    count_memory: float = 0.25
 
 
 class SwarmController:
-    """EH-GRN controllers of N robots: upper layer on organising robots, lower layer on all."""
+    """EH-GRN controllers of N robots: upper layer on leading robots, lower layer on all."""
 
     def __init__(
         self,
@@ -86,98 +93,228 @@ class SwarmController:
         requirement: PatternRequirement | None = None,
         upper_options: UpperLayerOptions | None = None,
         lower_options: LowerLayerOptions | None = None,
+        target_count: int = 1,
+        obstacle_count: int = 0,
     ) -> None:
+        if settings.slot_rule not in SLOT_RULES:
+            raise ValueError(f"slot_rule must be one of {SLOT_RULES}, got {settings.slot_rule!r}")
         self.robot_count = robot_count
         self.genome = genome
         self.settings = settings
         self.requirement = requirement or PatternRequirement()
         self.upper_options = upper_options or UpperLayerOptions()
         self.lower_options = lower_options or LowerLayerOptions()
+        self.target_count, self.obstacle_count = target_count, obstacle_count
         self.reset(np.random.default_rng(0))
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Forget every pattern and internal state. ``rng`` is kept for stochastic variants."""
+        """Forget every pattern, message and internal state. ``rng`` is kept for stochastic
+        variants."""
         self.rng = rng
         count = self.robot_count
         self.internal_state = np.zeros((count, 2))
+        self.positions = np.zeros((count, 2))
         self.pattern_of = np.full(count, NO_PATTERN, dtype=np.int64)
-        self.rank = np.full(count, -1.0)
-        self.assigned_pattern = np.full(count, NO_PATTERN, dtype=np.int64)
-        self.assigned_slot = np.zeros(count, dtype=np.int64)
+        self.pattern_stamp = np.full(count, -np.inf)
+        self.claim = np.full(count, UNCLAIMED, dtype=np.int64)
+        self.claim_distance = np.full(count, np.inf)
+        self.swap_with = np.full(count, NOBODY, dtype=np.int64)
         self.organising = np.zeros(count, dtype=bool)
         self.steering_to = np.full((count, 2), np.nan)
+        self.target_stamps = np.full((count, self.target_count), -np.inf)
+        self.target_estimates = np.zeros((count, self.target_count, 2))
+        self.obstacle_stamps = np.full((count, self.obstacle_count), -np.inf)
+        self.obstacle_estimates = np.zeros((count, self.obstacle_count, 2))
+        self.election = Election.start(count)
+        self.subtree = np.ones(count)
+        self.robot_count_estimate = np.zeros(count)  # 0: not settled yet
+        self._steady_rounds = np.zeros(count, dtype=np.int64)
+        self.memory = NeighbourMemory(
+            count,
+            self.settings.message_memory,
+            (
+                "parent",
+                "leader",
+                "subtree",
+                "claim",
+                "claim_distance",
+                "swap_with",
+                "organising",
+                "position",
+            ),
+        )
         self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
+        self.pattern_leader: dict[int, int] = {}
         self._next_pattern = 0
         self.regenerations = 0
+        self.generations = 0
         self._cache: dict[bytes, int] = {}
+        self._listened_at: float | None = None
+
+    # Messages ----------------------------------------------------------------------------
+    def _listen(self, sensing: Sensing) -> None:
+        """One message round: own sightings, then what arrived (one hop)."""
+        now, active = sensing.time, sensing.active
+        self._listened_at = now
+        self.positions = sensing.positions
+        self._see(sensing.targets, self.target_stamps, self.target_estimates, now)
+        self._see(sensing.obstacles, self.obstacle_stamps, self.obstacle_estimates, now)
+        inbox = sensing.inbox
+        merge_sightings(
+            self.target_stamps, self.target_estimates, inbox, "target_stamp", "target_position"
+        )
+        merge_sightings(
+            self.obstacle_stamps,
+            self.obstacle_estimates,
+            inbox,
+            "obstacle_stamp",
+            "obstacle_position",
+        )
+        self.organising = active & np.isin(np.arange(self.robot_count), sensing.targets.observers)
+        self.election.step(inbox, self.organising, active, now, self.settings.message_memory)
+        self.memory.update(inbox, now)
+        if not active.all():
+            self.memory.forget(~active)
+        subtree = subtree_counts(
+            self.memory, self.election.leader, active, now, self.settings.count_memory
+        )
+        steady = subtree == self.subtree
+        self._steady_rounds = np.where(steady, self._steady_rounds + 1, 0)
+        self.subtree = subtree
+        settled = self._steady_rounds >= self.settings.count_settle_rounds
+        self.robot_count_estimate[settled] = subtree[settled]
+        self._adopt_patterns(inbox, active)
+
+    @staticmethod
+    def _see(detections: Detections, stamps: NDArray, estimates: NDArray, now: float) -> None:
+        if len(detections):
+            stamps[detections.observers, detections.items] = now
+            estimates[detections.observers, detections.items] = detections.positions
+
+    def _adopt_patterns(self, inbox: Inbox, active: NDArray[np.bool_]) -> None:
+        """Each robot takes the newest pattern version among its own and those it heard
+        (ties: the smaller leader id); its claim moves to the new pattern's nearest slot."""
+        if len(inbox) == 0:
+            return
+        offered = inbox.fields["pattern"]
+        heard = (offered >= 0) & active[inbox.receivers]
+        if not heard.any():
+            return
+        receivers, offered = inbox.receivers[heard], offered[heard]
+        stamps = inbox.fields["pattern_stamp"][heard]
+        leaders = np.array([self.pattern_leader[int(i)] for i in offered], dtype=np.int64)
+        best = first_per_group(receivers, -stamps, leaders)
+        receivers, offered, stamps = receivers[best], offered[best], stamps[best]
+        newer = stamps > self.pattern_stamp[receivers]
+        self._hold(receivers[newer], offered[newer], stamps[newer])
+
+    def _hold(self, robots: NDArray[np.int64], patterns: NDArray[np.int64], stamps) -> None:
+        """``robots`` take pattern copies ``patterns``; a robot keeps its claim until then,
+        and carries it to the new copy's slot nearest the old one (issue 9, item 5)."""
+        changed = self.pattern_of[robots] != patterns
+        for index in np.unique(patterns[changed]):
+            movers = robots[changed & (patterns == index)]
+            slots = self.patterns[int(index)].slots
+            if len(slots) == 0:
+                self.claim[movers] = UNCLAIMED
+                continue
+            old = self._claimed_points(movers)
+            anchor = np.where(np.isfinite(old), old, self.positions[movers])
+            _, nearest = cKDTree(slots).query(anchor)
+            self.claim[movers] = nearest
+            self.claim_distance[movers] = np.linalg.norm(
+                self.positions[movers] - slots[nearest], axis=1
+            )
+        self.pattern_of[robots] = patterns
+        self.pattern_stamp[robots] = stamps
+
+    def _claimed_points(self, robots: NDArray[np.int64]) -> NDArray:
+        points = np.full((len(robots), 2), np.nan)
+        for index in np.unique(self.pattern_of[robots]):
+            if index < 0:
+                continue
+            pick = (self.pattern_of[robots] == index) & (self.claim[robots] >= 0)
+            slots = self.patterns[int(index)].slots
+            if len(slots):
+                points[pick] = slots[np.minimum(self.claim[robots[pick]], len(slots) - 1)]
+        return points
+
+    def outbox(self) -> dict[str, NDArray]:
+        """Every robot's broadcast for this round (one bounded row per robot)."""
+        claim = self._claimed_points(np.arange(self.robot_count))
+        return {
+            "position": self.positions.copy(),
+            "organising": self.organising.copy(),
+            "target_stamp": self.target_stamps.copy(),
+            "target_position": self.target_estimates.copy(),
+            "obstacle_stamp": self.obstacle_stamps.copy(),
+            "obstacle_position": self.obstacle_estimates.copy(),
+            "leader": self.election.leader.copy(),
+            "leader_stamp": self.election.stamp.copy(),
+            "hop": self.election.hop.copy(),
+            "parent": self.election.parent.copy(),
+            "subtree": self.subtree.copy(),
+            "pattern": self.pattern_of.copy(),
+            "pattern_stamp": self.pattern_stamp.copy(),
+            "claim": claim,
+            "claim_distance": np.where(np.isfinite(claim[:, 0]), self.claim_distance, np.inf),
+            "swap_with": self.swap_with.copy(),
+        }
 
     # Upper layer -------------------------------------------------------------------------
     def update_patterns(self, sensing: Sensing) -> None:
-        """Each organising robot regenerates the pattern from what its radio component knows.
-
-        Sightings of targets and obstacles and the number of working robots flood through
-        the radio graph, so every robot of a connected component ends with the same inputs
-        (their converged value is taken here); the organising robots of a component then
-        share one computation, whose result would be identical for each.
-        """
+        """Each leading robot (an organiser that heard of no organiser with a smaller id)
+        regenerates the pattern from what it knows: its fresh sightings and its subtree's
+        robot count. Other robots receive it hop by hop."""
+        self._listen(sensing)
         self.regenerations += 1
-        self.organising = sensing.active & sensing.target_visible.any(axis=1)
-        obstacle_seen = sensing.obstacle_visible
-        if not self.settings.obstacles_in_upper_layer:
-            obstacle_seen = np.zeros_like(obstacle_seen)
-        links = sensing.radio_links & sensing.active[:, None] & sensing.active[None, :]
-        _, component = connected_components(csr_matrix(links), directed=False)
-        component = np.where(sensing.active, component, -1)
-        for label in np.unique(component[self.organising]):
-            members = component == label
-            targets_known = sensing.target_visible[members].any(axis=0)
-            obstacles_known = obstacle_seen[members].any(axis=0)
+        now = sensing.time
+        fresh = now - self.settings.message_memory - 1e-9
+        leaders = np.flatnonzero(
+            self.organising
+            & (self.election.leader == np.arange(self.robot_count))
+            & (self.robot_count_estimate > 0)
+        )
+        for robot in leaders:
+            targets_known = self.target_stamps[robot] >= fresh
+            obstacles_known = self.obstacle_stamps[robot] >= fresh
+            if not self.settings.obstacles_in_upper_layer:
+                obstacles_known[:] = False
             index = self._pattern_index(
-                sensing.target_positions[targets_known],
-                sensing.obstacle_positions[obstacles_known],
-                int(members.sum()),
+                self.target_estimates[robot, targets_known],
+                self.obstacle_estimates[robot, obstacles_known],
+                int(round(self.robot_count_estimate[robot])),
                 np.flatnonzero(targets_known),
+                int(robot),
             )
-            organisers = members & self.organising
-            self.pattern_of[organisers] = index
-            self._assign(np.flatnonzero(members), index, sensing.positions)
-            self.rank[organisers] = (
-                self.regenerations * 1000.0 + targets_known.sum() + obstacles_known.sum()
-            )
+            self._hold(np.array([robot]), np.array([index]), np.array([now]))
         self._forget_unheld()
 
     def _forget_unheld(self) -> None:
         """Drop patterns no robot holds any more, so a long run keeps only what is in use."""
-        held = np.concatenate([self.pattern_of, self.assigned_pattern])
-        live = set(np.unique(held[held >= 0]).tolist())
+        live = set(np.unique(self.pattern_of[self.pattern_of >= 0]).tolist())
         for index in [index for index in self.patterns if index not in live]:
             del self.patterns[index]
             del self.pattern_targets[index]
+            del self.pattern_leader[index]
         self._cache = {key: index for key, index in self._cache.items() if index in live}
 
-    def _assign(self, members: NDArray[np.int64], index: int, positions: NDArray) -> None:
-        """The organisers know every member's position from the component's messages; they
-        give each member a slot, minimising the total squared distance (Hungarian method).
-        The assignment stands while the pattern and the group stay the same."""
-        slots = self.patterns[index].slots
-        unchanged = np.all(self.assigned_pattern[members] == index) and (
-            np.count_nonzero(self.assigned_pattern == index) == len(members)
-        )
-        if len(slots) == 0 or unchanged:
-            return
-        costs = np.sum((positions[members, None, :] - slots[None]) ** 2, axis=2)
-        rows, columns = linear_sum_assignment(costs)
-        self.assigned_pattern[members[rows]] = index
-        self.assigned_slot[members[rows]] = columns
-
     def _pattern_index(
-        self, targets: NDArray, obstacles: NDArray, swarm_size: int, target_ids: NDArray
+        self,
+        targets: NDArray,
+        obstacles: NDArray,
+        swarm_size: int,
+        target_ids: NDArray,
+        leader: int,
     ) -> int:
-        key = np.concatenate([targets.ravel(), [np.nan], obstacles.ravel(), [swarm_size]]).tobytes()
+        key = np.concatenate(
+            [targets.ravel(), [np.nan], obstacles.ravel(), [swarm_size, leader]]
+        ).tobytes()
         if key not in self._cache:
             index = self._next_pattern
             self._next_pattern += 1
+            self.generations += 1
             field = generate_patterns(
                 targets, obstacles, self.genome, swarm_size, self.upper_options, self.requirement
             )
@@ -185,14 +322,16 @@ class SwarmController:
             self.pattern_targets[index] = [
                 tuple(target_ids[p.targets].tolist()) for p in field.patterns
             ]
+            self.pattern_leader[index] = leader
             self._cache[key] = index
         return self._cache[key]
 
     def held_patterns(self) -> list[Pattern]:
-        """Every distinct pattern the working swarm holds: those of all its radio components,
-        a pattern enclosing the same targets as another counted once (for observers)."""
+        """Every distinct pattern the working swarm holds, newest version first; a pattern
+        enclosing the same targets as another counted once (for observers)."""
         seen: dict[tuple, Pattern] = {}
-        for index in np.unique(self.pattern_of[self.pattern_of >= 0]):
+        held = np.unique(self.pattern_of[self.pattern_of >= 0])
+        for index in sorted(held.tolist(), reverse=True):
             for pattern, targets in zip(
                 self.patterns[index].patterns, self.pattern_targets[index], strict=True
             ):
@@ -210,7 +349,8 @@ class SwarmController:
     # Lower layer -------------------------------------------------------------------------
     def control_step(self, sensing: Sensing) -> tuple[NDArray, NDArray]:
         """Wheel angular speeds (rad/s) for every robot, left and right."""
-        self._relay_patterns(sensing)
+        if sensing.time != self._listened_at:
+            self._listen(sensing)
         self._assign_slots(sensing)
         diffused = self._diffusion(sensing)
         velocity, self.internal_state = grn_step(
@@ -234,59 +374,80 @@ class SwarmController:
         right[~sensing.active] = 0.0
         return left, right
 
-    def _relay_patterns(self, sensing: Sensing) -> None:
-        """One hop: each robot takes the best-ranked pattern among itself and its neighbours
-        (the message carries the slots and the organisers' slot assignment)."""
-        working = self.rank[sensing.active]
-        if len(working) == 0 or np.all(working == working[0]):
-            return
-        heard = sensing.radio_links | np.eye(self.robot_count, dtype=bool)
-        offered = np.where(heard, self.rank[None, :], -np.inf)
-        best = np.argmax(offered, axis=1)
-        better = (offered[np.arange(self.robot_count), best] > self.rank) & sensing.active
-        self.pattern_of[better] = self.pattern_of[best[better]]
-        self.rank[better] = self.rank[best[better]]
-
     def _assign_slots(self, sensing: Sensing) -> None:
-        """Each robot steers to the slot its pattern's message assigns it; a robot the message
-        has no slot for (or every robot, under ``slot_rule = "nearest"``) takes its nearest
-        slot (Eq. 20)."""
+        """Each robot steers to the slot it claims on the pattern copy it holds."""
         self.steering_to[:] = np.nan
         holding = (self.pattern_of >= 0) & sensing.active
-        assigned = holding & (self.assigned_pattern == self.pattern_of)
-        if self.settings.slot_rule != "assignment":
-            assigned[:] = False
+        rule = self.settings.slot_rule
+        heard = self._heard_claims() if rule == "claims" else None
         for index in np.unique(self.pattern_of[holding]):
-            slots = self.patterns[index].slots
+            slots = self.patterns[int(index)].slots
+            group = np.flatnonzero(holding & (self.pattern_of == index))
             if len(slots) == 0:
                 continue
-            group = holding & (self.pattern_of == index)
-            given = group & assigned
-            self.steering_to[given] = slots[self.assigned_slot[given]]
-            left = group & ~assigned
-            if left.any():
-                self.steering_to[left] = slots[nearest_slots(sensing.positions[left], slots)]
+            if rule == "claims":
+                claims, self.swap_with[group] = claim_slots(
+                    sensing.positions, group, self.claim[group], slots, heard, self.swap_with[group]
+                )
+            elif rule == "assignment":
+                claims = _central_assignment(sensing.positions[group], slots)
+            else:
+                _, claims = cKDTree(slots).query(sensing.positions[group])
+            self.claim[group] = claims
+            given = claims >= 0
+            self.steering_to[group[given]] = slots[claims[given]]
+            self.claim_distance[group] = np.linalg.norm(
+                sensing.positions[group] - slots[np.maximum(claims, 0)], axis=1
+            )
         self._follow_organisers(sensing)
 
+    def _heard_claims(self) -> NeighbourClaims:
+        memory = self.memory
+        if len(memory) == 0:
+            none = np.zeros(0, dtype=np.int64)
+            return NeighbourClaims(
+                none, none, np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)), none
+            )
+        return NeighbourClaims(
+            memory.receivers,
+            memory.senders,
+            memory.values["claim"],
+            memory.values["claim_distance"],
+            memory.values["position"],
+            memory.values["swap_with"],
+        )
+
     def _follow_organisers(self, sensing: Sensing) -> None:
-        """Robots without a pattern head for the organising robots they hear, if any."""
-        if np.all(self.pattern_of[sensing.active] >= 0):
+        """Robots without a pattern head for the organising robots they heard of lately."""
+        lost = sensing.active & (self.pattern_of < 0)
+        if not lost.any() or len(self.memory) == 0:
             return
-        leaders = sensing.radio_links & self.organising[None, :]
-        heard = leaders.sum(axis=1)
-        lost = sensing.active & (self.pattern_of < 0) & (heard > 0)
-        self.steering_to[lost] = (leaders[lost] @ sensing.positions) / heard[lost, None]
+        memory = self.memory
+        leads = memory.values["organising"] & lost[memory.receivers]
+        receivers = memory.receivers[leads]
+        heard = np.bincount(receivers, minlength=self.robot_count)
+        total = np.zeros((self.robot_count, 2))
+        np.add.at(total, receivers, memory.values["position"][leads])
+        follow = heard > 0
+        self.steering_to[follow] = total[follow] / heard[follow, None]
 
     def _diffusion(self, sensing: Sensing) -> NDArray:
-        """D of Eqs. 15-16 over robots and obstacles within r_n (obstacles by their surface)."""
+        """D of Eqs. 15-16 over the robots and obstacles each robot senses within r_n
+        (obstacles by their surface), from its own estimates."""
         reach = self.settings.neighbourhood_radius
         positions = sensing.positions
-        robot_gaps = sensing.robot_distances
-        talking = sensing.radio_links & (robot_gaps < reach)
-        stopped = (~sensing.active)[None, :] & (robot_gaps < reach)
-        np.fill_diagonal(stopped, False)
-        obstacle_gaps = sensing.obstacle_distances - sensing.obstacle_radii[None]
-        near_obstacle = sensing.obstacle_visible & (obstacle_gaps < reach)
-        sources = np.vstack([positions, sensing.obstacle_positions])
-        mask = np.hstack([talking | stopped, near_obstacle])
-        return diffusion(positions, sources, mask)
+        robots, obstacles = sensing.neighbours, sensing.obstacles
+        gaps = np.linalg.norm(obstacles.positions - positions[obstacles.observers], axis=1)
+        near = gaps - sensing.obstacle_radii[obstacles.items] < reach
+        observers = np.concatenate([robots.observers, obstacles.observers[near]])
+        sources = np.vstack([robots.positions, obstacles.positions[near]])
+        return diffusion(positions, observers, sources)
+
+
+def _central_assignment(positions: NDArray, slots: NDArray) -> NDArray[np.int64]:
+    """The central comparison: one solve minimising the total squared distance (O(N^3))."""
+    costs = np.sum((positions[:, None, :] - slots[None]) ** 2, axis=2)
+    rows, columns = linear_sum_assignment(costs)
+    claims = np.full(len(positions), UNCLAIMED, dtype=np.int64)
+    claims[rows] = columns
+    return claims

@@ -16,14 +16,19 @@ from typing import Protocol
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from ehgrn.errors import SimulationError
 from ehgrn.geometry import pairwise_distances
 from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
 from ehgrn.lower.grn import LowerLayerOptions
+from ehgrn.lower.messages import Detections
 from ehgrn.samples import Sample
 from ehgrn.scene import Scene
 from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build_arena, spawn_poses
+from ehgrn.sim.radio import Radio, latency_rounds
+from ehgrn.sim.sensors import Estimate, Sensors
+from ehgrn.sim.targets import TargetMotion
 from ehgrn.upper.genome import Genome, resolve_genome
 from ehgrn.upper.options import UpperLayerOptions
 
@@ -93,17 +98,21 @@ class Simulation:
                 axle_length=AXLE_LENGTH,
                 wheel_radius=WHEEL_RADIUS,
                 obstacles_in_upper_layer=scene.obstacles_in_upper_layer,
+                slot_rule=scene.slot_rule,
             ),
             scene.requirement,
             upper_options,
             lower_options,
+            target_count=len(scene.targets),
+            obstacle_count=len(scene.obstacles),
         )
+        self.targets = TargetMotion(scene)
         self.observers = list(observers)
         self.active = np.ones(scene.robot_count, dtype=bool)
         self._pose_index = self.arena.robot_qpos[:, None] + np.arange(7)
         self._velocity_index = self.arena.robot_qvel[:, None] + np.arange(2)
-        self._static_mocap = all(
-            len(t.times) == 1 for t in [*scene.targets, *(o.trajectory for o in scene.obstacles)]
+        self._static_mocap = self.targets.static and all(
+            len(o.trajectory.times) == 1 for o in scene.obstacles
         )
         self._failure_times = [(f.time, np.array(f.robots)) for f in scene.failures]
         self._shell_to_robot = np.full(self.model.ngeom, -1, dtype=np.int64)
@@ -114,6 +123,7 @@ class Simulation:
     def reset(self) -> None:
         mujoco.mj_resetData(self.model, self.data)
         self.controller.reset(np.random.default_rng(self.scene.seed))
+        self._reset_realism()
         self.active[:] = True
         self._move_mocap(0.0)
         mujoco.mj_forward(self.model, self.data)
@@ -125,6 +135,26 @@ class Simulation:
         self._window_max_speed = 0.0
         self._window_clearance = np.inf
         self._fresh_pattern = False
+
+    def _reset_realism(self) -> None:
+        """Sensors, radio and targets start afresh, each from its own stream of the seed."""
+        scene = self.scene
+        noise_rng, radio_rng = (np.random.default_rng([scene.seed, stream]) for stream in (1, 2))
+        self.sensors = Sensors(
+            scene.noise, scene.sensing_range, scene.neighbourhood_radius, noise_rng
+        )
+        self.radio = Radio(
+            scene.comm_range,
+            scene.noise.packet_loss,
+            latency_rounds(scene.noise.latency, self.control_period),
+            radio_rng,
+        )
+        self.targets.reset()
+        self.estimate: Estimate | None = None
+
+    def target_positions(self) -> NDArray:
+        """The targets' true positions now (T, 2, m): paths, or fleeing."""
+        return self.targets.positions
 
     @property
     def time(self) -> float:
@@ -145,34 +175,46 @@ class Simulation:
         if self._static_mocap and at > 0:
             return
         if len(self.arena.target_mocap):
-            self.data.mocap_pos[self.arena.target_mocap, :2] = self.scene.target_positions(at)
+            self.data.mocap_pos[self.arena.target_mocap, :2] = self.targets.positions
         if len(self.arena.obstacle_mocap):
             self.data.mocap_pos[self.arena.obstacle_mocap, :2] = self.scene.obstacle_positions(at)
 
-    def sense(self) -> Sensing:
-        """Fill the robots' sensor and radio arrays from the physics."""
-        scene, now = self.scene, self.time
+    def sense(self, round_index: int = 0) -> Sensing:
+        """Turn the truth into what the robots perceive: their pose estimates, their noisy
+        detections and the messages due this round."""
+        scene, now, active = self.scene, self.time, self.active
         positions, headings = self.poses()
-        targets = scene.target_positions(now)
+        estimate = self.sensors.own_pose(positions, headings)
+        self.estimate = estimate
+        tree = cKDTree(positions)
+        targets = self.target_positions()
         obstacles = scene.obstacle_positions(now)
-        to_targets = pairwise_distances(positions, targets)
-        to_obstacles = pairwise_distances(positions, obstacles)
-        gaps = pairwise_distances(positions, positions)
-        links = (gaps <= scene.comm_range) & self.active[:, None] & self.active[None, :]
-        np.fill_diagonal(links, False)
+        radii = scene.obstacle_radii
+        reach = np.full(len(targets), scene.sensing_range)
         return Sensing(
             time=now,
-            positions=positions,
-            headings=headings,
-            active=self.active.copy(),
-            target_positions=targets,
-            target_visible=to_targets <= scene.sensing_range,
-            obstacle_positions=obstacles,
-            obstacle_radii=scene.obstacle_radii,
-            obstacle_visible=to_obstacles - scene.obstacle_radii[None] <= scene.sensing_range,
-            radio_links=links,
-            robot_distances=gaps,
-            obstacle_distances=to_obstacles,
+            positions=estimate.positions,
+            headings=estimate.headings,
+            active=active.copy(),
+            targets=self.sensors.detect(
+                tree, positions, headings, estimate, targets, reach, active
+            ),
+            obstacles=(
+                self.sensors.detect(
+                    tree,
+                    positions,
+                    headings,
+                    estimate,
+                    obstacles,
+                    scene.sensing_range + radii,
+                    active,
+                )
+                if len(obstacles)
+                else Detections.none(0)
+            ),
+            obstacle_radii=radii,
+            neighbours=self.sensors.neighbours(tree, positions, headings, estimate, active),
+            inbox=self.radio.receive(round_index),
         )
 
     # Loop --------------------------------------------------------------------------------
@@ -183,14 +225,19 @@ class Simulation:
 
     def control_step(self, index: int) -> None:
         self._apply_failures()
-        sensing = self.sense()
+        sensing = self.sense(index)
         if index % self.controls_per_upper == 0:
             self.controller.update_patterns(sensing)
             self._fresh_pattern = True
         left, right = self.controller.control_step(sensing)
+        self.radio.broadcast(index, self.poses()[0], self.active, self.controller.outbox())
         ctrl = self.data.ctrl
         ctrl[self.arena.left_actuators] = left
         ctrl[self.arena.right_actuators] = right
+        positions, _ = self.poses()
+        self.targets.step(
+            self.time + self.control_period / 2, self.control_period, positions, self.active
+        )
         self._move_mocap(self.time + self.control_period / 2)
         mujoco.mj_step(self.model, self.data, self.physics_per_control)
         self._check_physics()
@@ -245,7 +292,7 @@ class Simulation:
             organising=self.controller.organising.copy(),
             has_pattern=self.controller.pattern_of >= 0,
             active=self.active.copy(),
-            target_positions=_quantise(self.scene.target_positions(self.time)),
+            target_positions=_quantise(self.target_positions()),
             obstacle_positions=_quantise(self.scene.obstacle_positions(self.time)),
             obstacle_radii=self.scene.obstacle_radii,
             pattern_count=len(held),
@@ -256,6 +303,13 @@ class Simulation:
             min_clearance_since_last=(
                 round(clearance, SAMPLE_DECIMALS) if np.isfinite(clearance) else None
             ),
+            estimated_positions=(
+                _quantise(self.estimate.positions) if self.estimate is not None else None
+            ),
+            estimated_headings=(
+                _quantise(self.estimate.headings) if self.estimate is not None else None
+            ),
+            radio=self.radio.statistics.as_dict(),
         )
         self._reset_window()
         return sample

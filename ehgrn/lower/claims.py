@@ -1,0 +1,226 @@
+"""Decentralised slot claims: Eq. 20's nearest slot, with conflicts settled between neighbours.
+
+Each robot claims one slot of the pattern copy it holds and broadcasts the claimed slot's
+position and its distance to it. A robot may hold a slot unless a neighbour it heard
+(within its message memory) claims the same slot from nearer (ties: the smaller id keeps
+it). A robot whose claim is disputed from nearer (or that has none) takes its nearest slot
+that no neighbour claims, or if every slot is claimed, its nearest that nobody nearer
+claims: its "next best". A claim nobody disputes is kept; it improves only by a mutual swap
+with a neighbour (the 2-opt step of the central minimum-squared-distance solve). No
+central solve: each robot looks at its own K nearest slots (a KD-tree query) and the claims
+of its neighbours, so a round costs O(N log S) for N robots and S slots with bounded
+neighbourhoods. Claims are compared by slot position, so neighbours holding different
+versions of a pattern still see each other's claims.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+UNCLAIMED = -1
+
+
+@dataclass(frozen=True)
+class NeighbourClaims:
+    """Claims heard: robot ``receivers[k]`` heard ``senders[k]`` claim the slot at
+    ``points[k]`` (m) from ``distances[k]`` (m) away."""
+
+    receivers: NDArray[np.int64]
+    senders: NDArray[np.int64]
+    points: NDArray  # (E, 2)
+    distances: NDArray  # (E,)
+    positions: NDArray  # (E, 2), the sender's position estimate
+    proposals: NDArray[np.int64]  # (E,), whom the sender proposed to swap with (-1: nobody)
+
+
+def claim_slots(
+    positions: NDArray,
+    robots: NDArray[np.int64],
+    current: NDArray[np.int64],
+    slots: NDArray,
+    heard: NeighbourClaims,
+    previous: NDArray[np.int64] | None = None,
+    candidates: int = 12,
+    swap_gain: float = 0.05,
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """One claim round for the robots ``robots`` that hold the pattern with ``slots`` (S, 2).
+
+    ``positions`` (N, 2) are the robots' own estimates; ``current`` their claimed slot
+    index in this pattern (``UNCLAIMED``: none); ``previous`` whom each proposed to swap
+    with in its last message (robot ids, -1: nobody). Returns the new claim of each robot in
+    ``robots``, and whom each proposes to swap with.
+
+    Swaps are the decentralised 2-opt step of the central minimum-squared-distance solve: a
+    robot that kept its claim proposes to the neighbour whose claim it would trade most
+    profitably (the two robots' total squared distance falls by more than ``swap_gain``
+    m^2); when both last messages proposed the same pair, both swap in the same round (each
+    sees both proposals).
+    """
+    count = len(slots)
+    if count == 0 or len(robots) == 0:
+        none = np.full(len(robots), UNCLAIMED, dtype=np.int64)
+        return none, none.copy()
+    tree = cKDTree(slots)
+    local = np.full(len(positions), -1, dtype=np.int64)
+    local[robots] = np.arange(len(robots))
+    mine = positions[robots]
+    blocked_keys, claimed_keys = _blocked(positions, local, slots, tree, heard)
+    k = min(count, candidates)
+    best, _ = _choose(mine, tree, claimed_keys, k, fallback=False)
+    taken = best < 0  # every slot is claimed: dispute one claimed from farther
+    if taken.any():
+        best[taken], _ = _choose(mine[taken], tree, _rows(blocked_keys, taken, count), k)
+    held = (current >= 0) & (current < count)
+    held_slot = np.where(held, current, 0)
+    keep = held & ~np.isin(np.arange(len(robots)) * count + held_slot, blocked_keys)
+    claims = np.where(keep, held_slot, best).astype(np.int64)
+    if previous is None:
+        previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
+    return _swap(positions, robots, local, claims, keep, previous, slots, tree, heard, swap_gain)
+
+
+UNPROPOSED = -1
+
+
+def _swap(
+    positions: NDArray,
+    robots: NDArray[np.int64],
+    local: NDArray[np.int64],
+    claims: NDArray[np.int64],
+    settled: NDArray[np.bool_],
+    previous: NDArray[np.int64],
+    slots: NDArray,
+    tree: cKDTree,
+    heard: NeighbourClaims,
+    gain: float,
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    proposals = np.full(len(robots), UNPROPOSED, dtype=np.int64)
+    mine = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.points), axis=1)
+    if not mine.any() or len(slots) < 2:
+        return claims, proposals
+    receivers, senders = heard.receivers[mine], heard.senders[mine]
+    row = local[receivers]
+    keep = settled[row]
+    receivers, senders, row = receivers[keep], senders[keep], row[keep]
+    points, others = heard.points[mine][keep], heard.positions[mine][keep]
+    answers = heard.proposals[mine][keep]
+    offset, theirs = tree.query(points)
+    same = offset <= 0.5 * _spacing(slots, tree)
+    receivers, senders, row, theirs, others, answers = (
+        receivers[same],
+        senders[same],
+        row[same],
+        theirs[same],
+        others[same],
+        answers[same],
+    )
+    ours = claims[row]
+    here = positions[receivers]
+    before = _square(here - slots[ours]) + _square(others - slots[theirs])
+    after = _square(here - slots[theirs]) + _square(others - slots[ours])
+    profit = before - after
+    worth = (profit > gain) & (theirs != ours)
+    if not worth.any():
+        return claims, proposals
+    row, senders, theirs, profit, answers, receivers = (
+        row[worth],
+        senders[worth],
+        theirs[worth],
+        profit[worth],
+        answers[worth],
+        receivers[worth],
+    )
+    agreed = (answers == receivers) & (previous[row] == senders)
+    claims = claims.copy()
+    claims[row[agreed]] = theirs[agreed]
+    swapped = np.zeros(len(claims), dtype=bool)
+    swapped[row[agreed]] = True
+    open_offer = ~swapped[row]
+    row, senders, profit = row[open_offer], senders[open_offer], profit[open_offer]
+    order = np.lexsort((senders, -profit, row))
+    _, first = np.unique(row[order], return_index=True)
+    proposals[row[order[first]]] = senders[order[first]]
+    return claims, proposals
+
+
+def _square(offsets: NDArray) -> NDArray:
+    return np.einsum("ij,ij->i", offsets, offsets)
+
+
+def _choose(
+    mine: NDArray, tree: cKDTree, excluded: NDArray[np.int64], k: int, fallback: bool = True
+) -> tuple[NDArray[np.int64], NDArray]:
+    """The nearest slot not in ``excluded`` among each robot's ``k`` nearest, then among
+    all slots; if every slot is excluded, the nearest outright (``fallback``) or -1."""
+    best, distance = _nearest_free(mine, tree, excluded, k)
+    crowded = best < 0
+    if crowded.any() and k < tree.n:
+        best[crowded], distance[crowded] = _nearest_free(
+            mine[crowded], tree, _rows(excluded, crowded, tree.n), tree.n
+        )
+    stuck = best < 0
+    if fallback and stuck.any():
+        distance[stuck], best[stuck] = tree.query(mine[stuck])
+    return best, distance
+
+
+def _rows(keys: NDArray[np.int64], rows: NDArray[np.bool_], count: int) -> NDArray[np.int64]:
+    """Keys (row * count + slot) renumbered to the chosen ``rows`` only."""
+    remap = np.full(len(rows), -1, dtype=np.int64)
+    remap[rows] = np.arange(int(rows.sum()))
+    owner, slot = np.divmod(keys, count)
+    picked = remap[owner] >= 0
+    return remap[owner[picked]] * count + slot[picked]
+
+
+def _nearest_free(
+    mine: NDArray, tree: cKDTree, blocked_keys: NDArray[np.int64], k: int
+) -> tuple[NDArray[np.int64], NDArray]:
+    """Each robot's nearest slot among its ``k`` nearest that no nearer neighbour claims
+    (-1 if all are claimed), and its distance (m)."""
+    count = tree.n
+    distance, slot = tree.query(mine, k=k)
+    distance, slot = distance.reshape(len(mine), k), slot.reshape(len(mine), k)
+    free = ~np.isin(np.arange(len(mine))[:, None] * count + slot, blocked_keys)
+    first = np.argmax(free, axis=1)
+    rows = np.arange(len(mine))
+    found = free[rows, first]
+    return np.where(found, slot[rows, first], -1), np.where(found, distance[rows, first], np.inf)
+
+
+def _blocked(
+    positions: NDArray,
+    local: NDArray[np.int64],
+    slots: NDArray,
+    tree: cKDTree,
+    heard: NeighbourClaims,
+) -> NDArray[np.int64]:
+    """Keys (local robot * S + slot) of the slots a nearer neighbour claims, and of the
+    slots any neighbour claims."""
+    mine = local[heard.receivers] >= 0
+    claimed = mine & np.all(np.isfinite(heard.points), axis=1)
+    if not claimed.any():
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    receivers = heard.receivers[claimed]
+    gap, slot = tree.query(heard.points[claimed])
+    tolerance = 0.5 * _spacing(slots, tree)
+    same = gap <= tolerance
+    receivers, slot = receivers[same], slot[same]
+    theirs = heard.distances[claimed][same]
+    senders = heard.senders[claimed][same]
+    ours = np.linalg.norm(positions[receivers] - slots[slot], axis=1)
+    nearer = (theirs < ours) | ((theirs == ours) & (senders < receivers))
+    keys = local[receivers] * len(slots) + slot
+    return keys[nearer], keys
+
+
+def _spacing(slots: NDArray, tree: cKDTree) -> float:
+    """Smallest distance (m) between two slots (inf for a single slot)."""
+    if len(slots) < 2:
+        return np.inf
+    gaps, _ = tree.query(slots, k=2)
+    return float(gaps[:, 1].min())

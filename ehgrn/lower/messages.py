@@ -1,0 +1,245 @@
+"""What a robot does with its inbox: information that travels one radio hop per round.
+
+Every control step is one message round: each working robot broadcasts one bounded message
+(its outbox row), the radio delivers what survives loss and latency, and each robot merges
+what it received into its own state. Nothing here sees more than a robot's own state and
+the edges (sender, receiver) of the messages that actually arrived; nothing is combined
+over a radio component in one step.
+
+A message holds (no list of robot ids, whatever the swarm's size):
+
+- the sender's position estimate and whether it is organising;
+- its sightings table: per target and obstacle id, the freshest position estimate it knows
+  and the time of that sighting (size = the scene's targets + obstacles);
+- leader election and a spanning tree for the robot count: the smallest organiser id it
+  knows (``leader``), that leader's heartbeat time, its hop count, its parent and the robot
+  count of its subtree (a convergecast: a robot's subtree is one plus the latest subtree
+  counts its children reported);
+- the pattern it holds by version (id and generation time); the version stands for the
+  curve's inputs (targets, obstacles, robot count), from which a receiver regenerates the
+  same curve (the simulation shares the regenerated result instead of computing it again);
+- its slot claim: the claimed slot's position and its distance to it (``lower/claims.py``).
+
+Frames: every position is a world-frame estimate made from the robot's own noisy pose
+estimate (the "global localisation" model, e.g. an overhead tracker or odometry with
+corrections); robots share one clock.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+NOBODY = -1
+
+
+@dataclass(frozen=True)
+class Detections:
+    """Sparse detections: robot ``observers[k]`` sensed item ``items[k]`` at ``positions[k]``
+    (a world-frame estimate, m). ``count`` is the number of distinct items that exist."""
+
+    observers: NDArray[np.int64]
+    items: NDArray[np.int64]
+    positions: NDArray  # (E, 2)
+    count: int
+
+    @classmethod
+    def none(cls, count: int = 0) -> Detections:
+        empty = np.zeros(0, dtype=np.int64)
+        return cls(empty, empty.copy(), np.zeros((0, 2)), count)
+
+    def __len__(self) -> int:
+        return len(self.observers)
+
+
+@dataclass(frozen=True)
+class Inbox:
+    """The messages that arrived this round: edge k went from ``senders[k]`` to
+    ``receivers[k]`` and carried the sender's outbox row ``fields[name][k]``."""
+
+    senders: NDArray[np.int64]
+    receivers: NDArray[np.int64]
+    fields: dict[str, NDArray] = field(default_factory=dict)
+
+    @classmethod
+    def empty(cls) -> Inbox:
+        none = np.zeros(0, dtype=np.int64)
+        return cls(none, none.copy(), {})
+
+    def __len__(self) -> int:
+        return len(self.senders)
+
+
+def first_per_group(groups: NDArray[np.int64], *keys: NDArray) -> NDArray[np.int64]:
+    """Index of the best row of each group: rows sorted by ``keys`` (first key most
+    significant, ascending), the first row of every distinct group value."""
+    if len(groups) == 0:
+        return np.zeros(0, dtype=np.int64)
+    order = np.lexsort((*reversed(keys), groups))
+    _, first = np.unique(groups[order], return_index=True)
+    return order[first]
+
+
+def merge_sightings(
+    stamps: NDArray, positions: NDArray, inbox: Inbox, stamp_key: str, position_key: str
+) -> None:
+    """Keep, per robot and item, the freshest sighting among its own and its inbox (in
+    place). ``stamps`` (N, K) s (-inf: unknown), ``positions`` (N, K, 2) m."""
+    if len(inbox) == 0 or stamps.shape[1] == 0:
+        return
+    heard = inbox.fields[stamp_key]  # (E, K)
+    edge, item = np.nonzero(heard > stamps[inbox.receivers])
+    if len(edge) == 0:
+        return
+    receiver = inbox.receivers[edge]
+    best = first_per_group(receiver * stamps.shape[1] + item, -heard[edge, item])
+    edge, item, receiver = edge[best], item[best], receiver[best]
+    stamps[receiver, item] = heard[edge, item]
+    positions[receiver, item] = inbox.fields[position_key][edge, item]
+
+
+class NeighbourMemory:
+    """Each robot's memory of the last message it heard from each neighbour (soft state).
+
+    Entries are keyed by (receiver, sender), replaced by a newer message from the same
+    sender and forgotten ``memory`` seconds after they were heard. Size: one entry per
+    radio edge, so O(N) with bounded neighbourhoods.
+    """
+
+    def __init__(self, robot_count: int, memory: float, names: tuple[str, ...]) -> None:
+        self.robot_count, self.memory, self.names = robot_count, memory, names
+        self.receivers = np.zeros(0, dtype=np.int64)
+        self.senders = np.zeros(0, dtype=np.int64)
+        self.heard = np.zeros(0)
+        self.values: dict[str, NDArray] = {}
+
+    def __len__(self) -> int:
+        return len(self.receivers)
+
+    def update(self, inbox: Inbox, now: float) -> None:
+        if len(inbox):
+            receivers = np.concatenate([inbox.receivers, self.receivers])
+            senders = np.concatenate([inbox.senders, self.senders])
+            heard = np.concatenate([np.full(len(inbox), now), self.heard])
+            values = {
+                name: np.concatenate([inbox.fields[name], self.values[name]])
+                if name in self.values
+                else inbox.fields[name]
+                for name in self.names
+            }
+            _, newest = np.unique(receivers * self.robot_count + senders, return_index=True)
+            self.receivers, self.senders, self.heard = (
+                receivers[newest],
+                senders[newest],
+                heard[newest],
+            )
+            self.values = {name: value[newest] for name, value in values.items()}
+        fresh = self.heard >= now - self.memory - 1e-9
+        if not fresh.all():
+            self.receivers, self.senders, self.heard = (
+                self.receivers[fresh],
+                self.senders[fresh],
+                self.heard[fresh],
+            )
+            self.values = {name: value[fresh] for name, value in self.values.items()}
+
+    def forget(self, robots: NDArray[np.bool_]) -> None:
+        """Drop what stopped robots remember and what was heard from them."""
+        keep = ~robots[self.receivers] & ~robots[self.senders]
+        self.receivers, self.senders, self.heard = (
+            self.receivers[keep],
+            self.senders[keep],
+            self.heard[keep],
+        )
+        self.values = {name: value[keep] for name, value in self.values.items()}
+
+
+@dataclass
+class Election:
+    """Leader election by the smallest organiser id heard, with a heartbeat, and the BFS
+    spanning tree it induces (hop count, parent) for the convergecast robot count."""
+
+    leader: NDArray[np.int64]
+    stamp: NDArray  # s, the leader's heartbeat time as last heard
+    hop: NDArray[np.int64]
+    parent: NDArray[np.int64]
+
+    @classmethod
+    def start(cls, count: int) -> Election:
+        return cls(
+            np.full(count, NOBODY, dtype=np.int64),
+            np.full(count, -np.inf),
+            np.zeros(count, dtype=np.int64),
+            np.full(count, NOBODY, dtype=np.int64),
+        )
+
+    def step(
+        self,
+        inbox: Inbox,
+        organising: NDArray[np.bool_],
+        active: NDArray[np.bool_],
+        now: float,
+        memory: float,
+    ) -> None:
+        """One round: each robot keeps the best of its own claim to lead (if organising),
+        what it held, and what it heard; the best is the smallest fresh leader id, then the
+        freshest heartbeat, then the fewest hops. Its parent is the sender it came from."""
+        count = len(self.leader)
+        me = np.arange(count)
+        rows = [(me, self.leader, self.stamp, self.hop, self.parent)]
+        if len(inbox):
+            rows.append(
+                (
+                    inbox.receivers,
+                    inbox.fields["leader"],
+                    inbox.fields["leader_stamp"],
+                    inbox.fields["hop"] + 1,
+                    inbox.senders,
+                )
+            )
+        robot, leader, stamp, hop, parent = (
+            np.concatenate(column) for column in zip(*rows, strict=True)
+        )
+        # a robot leads only while it organises: echoes of its own leadership are ignored
+        valid = (leader >= 0) & (leader != robot) & (stamp >= now - memory - 1e-9)
+        valid &= active[robot]
+        leads = organising & active
+        robot = np.concatenate([robot[valid], me[leads]])
+        leader = np.concatenate([leader[valid], me[leads]])
+        stamp = np.concatenate([stamp[valid], np.full(int(leads.sum()), now)])
+        hop = np.concatenate([hop[valid], np.zeros(int(leads.sum()), dtype=np.int64)])
+        parent = np.concatenate([parent[valid], np.full(int(leads.sum()), NOBODY)])
+        self.leader[:] = NOBODY
+        self.stamp[:] = -np.inf
+        self.hop[:] = 0
+        self.parent[:] = NOBODY
+        switch = parent != self.parent[robot]  # ties keep the current parent: a steady tree
+        best = first_per_group(robot, leader, -stamp, hop, switch, parent)
+        chosen = robot[best]
+        self.leader[chosen] = leader[best]
+        self.stamp[chosen] = stamp[best]
+        self.hop[chosen] = hop[best]
+        self.parent[chosen] = parent[best]
+
+
+def subtree_counts(
+    memory: NeighbourMemory,
+    leader: NDArray[np.int64],
+    active: NDArray[np.bool_],
+    now: float,
+    recent: float,
+) -> NDArray:
+    """The convergecast: each working robot's subtree count, one plus the latest counts
+    reported by the neighbours that named it as parent under the same leader and were
+    heard within ``recent`` s (a child that moved out of range stops counting soon)."""
+    count = len(leader)
+    subtree = active.astype(float)
+    if len(memory) == 0:
+        return subtree
+    receivers = memory.receivers
+    child = (memory.values["parent"] == receivers) & (memory.values["leader"] == leader[receivers])
+    child &= (leader[receivers] >= 0) & (memory.heard >= now - recent - 1e-9)
+    np.add.at(subtree, receivers[child], memory.values["subtree"][child])
+    return np.where(active, subtree, 0.0)[:count]

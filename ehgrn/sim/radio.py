@@ -1,0 +1,102 @@
+"""The radio: who hears whom, which messages are lost, and when the rest arrive.
+
+A robot's broadcast reaches every working robot within ``comm_range`` (a disc, found with a
+KD-tree: an edge list, no N x N array). Each message on each link is lost independently with
+probability ``packet_loss``; the survivors arrive ``latency_rounds`` control periods late
+(the scene's latency rounded to whole periods) through a delay queue. A message sent in
+round k is read in round k + 1 + latency_rounds: with no latency, information moves one
+hop per round. Draws come from ``rng`` (seeded by the scene's seed).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from ehgrn.lower.messages import Inbox
+
+
+@dataclass
+class RadioStatistics:
+    """Counts since the start of the run (one message = one sender-receiver link)."""
+
+    sent: int = 0
+    lost: int = 0
+    delayed: int = 0  # delivered later than the next round
+
+    def as_dict(self) -> dict[str, int]:
+        return {"sent": self.sent, "lost": self.lost, "delayed": self.delayed}
+
+
+def latency_rounds(latency: float, control_period: float) -> int:
+    """The latency (s) in whole control periods (rounded to the nearest)."""
+    return int(round(latency / control_period))
+
+
+class Radio:
+    def __init__(
+        self,
+        comm_range: float,
+        packet_loss: float,
+        latency_rounds: int,
+        rng: np.random.Generator,
+    ) -> None:
+        self.comm_range, self.packet_loss, self.latency_rounds = (
+            comm_range,
+            packet_loss,
+            latency_rounds,
+        )
+        self.rng = rng
+        self.statistics = RadioStatistics()
+        self._queue: deque[tuple[int, Inbox]] = deque()
+
+    def links(self, positions: NDArray, active: NDArray[np.bool_]) -> tuple[NDArray, NDArray]:
+        """Directed links (senders, receivers) between working robots within range."""
+        working = np.flatnonzero(active)
+        pairs = cKDTree(positions[working]).query_pairs(self.comm_range, output_type="ndarray")
+        first, second = working[pairs[:, 0]], working[pairs[:, 1]]
+        return np.concatenate([first, second]), np.concatenate([second, first])
+
+    def broadcast(
+        self,
+        round_index: int,
+        positions: NDArray,
+        active: NDArray[np.bool_],
+        outbox: dict[str, NDArray],
+    ) -> None:
+        """Every working robot sends its outbox row in round ``round_index``; ``positions``
+        are the true ones (the physics decides who hears whom)."""
+        senders, receivers = self.links(positions, active)
+        kept = (
+            self.rng.random(len(senders)) >= self.packet_loss
+            if self.packet_loss > 0
+            else np.ones(len(senders), dtype=bool)
+        )
+        senders, receivers = senders[kept], receivers[kept]
+        self.statistics.sent += len(kept)
+        self.statistics.lost += int(len(kept) - kept.sum())
+        if self.latency_rounds > 0:
+            self.statistics.delayed += int(kept.sum())
+        fields = {name: value[senders] for name, value in outbox.items()}
+        self._queue.append(
+            (round_index + 1 + self.latency_rounds, Inbox(senders, receivers, fields))
+        )
+
+    def receive(self, round_index: int) -> Inbox:
+        """The messages due in round ``round_index``."""
+        due = []
+        while self._queue and self._queue[0][0] <= round_index:
+            due.append(self._queue.popleft()[1])
+        if not due:
+            return Inbox.empty()
+        if len(due) == 1:
+            return due[0]
+        return Inbox(
+            np.concatenate([d.senders for d in due]),
+            np.concatenate([d.receivers for d in due]),
+            {name: np.concatenate([d.fields[name] for d in due]) for name in due[0].fields},
+        )
