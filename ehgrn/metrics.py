@@ -64,6 +64,17 @@ def tracking_error(sample: MetricSample) -> float:
     )
 
 
+#: Largest gap (deg) below which a target counts as caged (contract section 7).
+CAGE_GAP = 90.0
+
+
+def caged(sample: MetricSample, d_max: float) -> bool:
+    """Whether, for every target, the largest angular gap between the robots within
+    2 * d_max of it (as in ``max_gap_deg``) is below ``CAGE_GAP`` degrees."""
+    gaps = largest_gaps(sample.positions, sample.target_positions, 2 * d_max)
+    return bool(np.all(gaps < CAGE_GAP))
+
+
 def compute_metrics(
     samples: Sequence[MetricSample],
     scene_name: str,
@@ -111,6 +122,15 @@ def compute_metrics(
             float(np.nanmean(errors[final])) if np.isfinite(errors[final]).any() else None
         ),
         "convergence_time": convergence,
+        "caged_fraction": float(
+            np.mean(
+                [
+                    caged(s, d_max)
+                    for s, last_window in zip(samples, final, strict=True)
+                    if last_window
+                ]
+            )
+        ),
         "gap_deg_per_target": [float(g) for g in gaps],
         "time_in_band": float(np.mean(in_band)),
         "samples": len(samples),

@@ -81,7 +81,8 @@ def test_every_channel_round_trips_with_counts_times_and_content(logged_run):
         assert len(stamps) == samples
         assert stamps == sorted(stamps) and stamps[0] == 0
         assert stamps[-1] == pytest.approx(4e9, abs=1e6)
-    assert len(by_topic["/morphogen"]) == 8  # upper layer at 2 Hz over 4 s
+    # upper layer at 2 Hz over 4 s; none at t = 0: the robot count travels by radio first
+    assert len(by_topic["/morphogen"]) == 7
     last_tf = by_topic["/tf"][-1][1]["transforms"]
     last_state = by_topic["/swarm/state"][-1][1]
     assert len(last_tf) == 6
@@ -114,7 +115,7 @@ def test_every_message_validates_against_the_published_foxglove_schema(logged_ru
         if schema_name.startswith("foxglove."):
             jsonschema.validate(data, schemas[schema_name])
             checked += 1
-    assert checked == 3 * 41 - 41 + 8
+    assert checked == 3 * 41 - 41 + 7  # /morphogen: no pattern at t = 0 (see above)
 
 
 def test_an_independent_reader_reads_the_file_with_crc_checks(logged_run, node_readers):
@@ -127,7 +128,7 @@ def test_an_independent_reader_reads_the_file_with_crc_checks(logged_run, node_r
         text=True,
     ).stdout
     topics = json.loads(printed)["topics"]
-    assert topics == {"/tf": 41, "/scene": 41, "/swarm/state": 41, "/morphogen": 8}
+    assert topics == {"/tf": 41, "/scene": 41, "/swarm/state": 41, "/morphogen": 7}
 
 
 def test_metrics_from_the_log_equal_the_runs(logged_run):

@@ -198,7 +198,9 @@ class SwarmController:
         if len(inbox) == 0:
             return
         offered = inbox.fields["pattern"]
-        heard = (offered >= 0) & active[inbox.receivers]
+        # a version still in flight after every robot moved past it is outdated: dropped
+        known = np.isin(offered, np.fromiter(self.patterns, dtype=np.int64))
+        heard = known & active[inbox.receivers]
         if not heard.any():
             return
         receivers, offered = inbox.receivers[heard], offered[heard]
@@ -269,13 +271,19 @@ class SwarmController:
         robot count. Other robots receive it hop by hop."""
         self._listen(sensing)
         self.regenerations += 1
-        now = sensing.time
-        fresh = now - self.settings.message_memory - 1e-9
-        leaders = np.flatnonzero(
+        self._regenerate(self._leaders())
+
+    def _leaders(self) -> NDArray[np.int64]:
+        """Organisers that heard of no organiser with a smaller id and know the count."""
+        return np.flatnonzero(
             self.organising
             & (self.election.leader == np.arange(self.robot_count))
             & (self.robot_count_estimate > 0)
         )
+
+    def _regenerate(self, leaders: NDArray[np.int64]) -> None:
+        now = self._listened_at
+        fresh = now - self.settings.message_memory - 1e-9
         for robot in leaders:
             targets_known = self.target_stamps[robot] >= fresh
             obstacles_known = self.obstacle_stamps[robot] >= fresh
@@ -351,6 +359,10 @@ class SwarmController:
         """Wheel angular speeds (rad/s) for every robot, left and right."""
         if sensing.time != self._listened_at:
             self._listen(sensing)
+            waiting = self._leaders()
+            waiting = waiting[self.pattern_of[waiting] < 0]
+            if len(waiting):  # a new leader does not wait for the upper-layer tick
+                self._regenerate(waiting)
         self._assign_slots(sensing)
         diffused = self._diffusion(sensing)
         velocity, self.internal_state = grn_step(

@@ -67,6 +67,16 @@ STATE_SCHEMA = {
         "new_robot_contacts": {"type": "integer"},
         "max_speed_since_last": {"type": "number"},
         "min_clearance_since_last": {"type": ["number", "null"]},
+        # issue 10: what the robots believed, beside the truth above
+        "estimated_positions": {
+            "type": ["array", "null"],
+            "description": "each robot's estimate of its own position (m)",
+        },
+        "estimated_headings": {"type": ["array", "null"], "description": "own heading (rad)"},
+        "radio": {
+            "type": ["object", "null"],
+            "description": "radio messages sent, lost, delayed since the start",
+        },
     },
 }
 
@@ -113,6 +123,10 @@ def _entity(stamp: dict, entity_id: str, **shapes: list) -> dict:
     ):
         entity[kind] = shapes.get(kind, [])
     return entity
+
+
+def _optional(values: np.ndarray | None) -> np.ndarray | None:
+    return None if values is None else np.ascontiguousarray(values)
 
 
 def _nullable(rows: np.ndarray) -> list:
@@ -336,6 +350,9 @@ class McapLogger:
             "new_robot_contacts": sample.new_robot_contacts,
             "max_speed_since_last": sample.max_speed_since_last,
             "min_clearance_since_last": sample.min_clearance_since_last,
+            "estimated_positions": _optional(sample.estimated_positions),
+            "estimated_headings": _optional(sample.estimated_headings),
+            "radio": sample.radio,
             "pattern": (
                 [
                     {

@@ -151,6 +151,7 @@ class Simulation:
         )
         self.targets.reset()
         self.estimate: Estimate | None = None
+        self._generations_seen = 0
 
     def target_positions(self) -> NDArray:
         """The targets' true positions now (T, 2, m): paths, or fleeing."""
@@ -230,6 +231,9 @@ class Simulation:
             self.controller.update_patterns(sensing)
             self._fresh_pattern = True
         left, right = self.controller.control_step(sensing)
+        if self.controller.generations != self._generations_seen:  # a new leader's first
+            self._generations_seen = self.controller.generations
+            self._fresh_pattern = True
         self.radio.broadcast(index, self.poses()[0], self.active, self.controller.outbox())
         ctrl = self.data.ctrl
         ctrl[self.arena.left_actuators] = left
