@@ -10,7 +10,7 @@ nothing of MuJoCo or of the truth; only the simulator fills ``Sensing``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,7 +32,7 @@ from ehgrn.lower.messages import (
 )
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-from ehgrn.upper.pattern import Pattern, PatternField, generate_patterns
+from ehgrn.upper.pattern import ClusterCache, Pattern, PatternField, generate_patterns
 
 NO_PATTERN = -1
 
@@ -102,7 +102,10 @@ class SwarmController:
         self.genome = genome
         self.settings = settings
         self.requirement = requirement or PatternRequirement()
-        self.upper_options = upper_options or UpperLayerOptions()
+        # Slots of one pattern stay r_n apart: the neighbour term and the pull agree there.
+        self.upper_options = replace(
+            upper_options or UpperLayerOptions(), slot_spacing=settings.neighbourhood_radius
+        )
         self.lower_options = lower_options or LowerLayerOptions()
         self.target_count, self.obstacle_count = target_count, obstacle_count
         self.reset(np.random.default_rng(0))
@@ -150,6 +153,7 @@ class SwarmController:
         self.regenerations = 0
         self.generations = 0
         self._cache: dict[bytes, int] = {}
+        self._clusters = ClusterCache()
         self._listened_at: float | None = None
 
     # Messages ----------------------------------------------------------------------------
@@ -157,6 +161,7 @@ class SwarmController:
         """One message round: own sightings, then what arrived (one hop)."""
         now, active = sensing.time, sensing.active
         self._listened_at = now
+        self._make_room(sensing.targets.count, sensing.obstacles.count)
         self.positions = sensing.positions
         self._see(sensing.targets, self.target_stamps, self.target_estimates, now)
         self._see(sensing.obstacles, self.obstacle_stamps, self.obstacle_estimates, now)
@@ -185,6 +190,25 @@ class SwarmController:
         settled = self._steady_rounds >= self.settings.count_settle_rounds
         self.robot_count_estimate[settled] = subtree[settled]
         self._adopt_patterns(inbox, active)
+
+    def _make_room(self, targets: int, obstacles: int) -> None:
+        """Grow the sightings tables if the world holds more targets or obstacles than the
+        controller was built for."""
+        count = self.robot_count
+        if targets > self.target_count:
+            extra = targets - self.target_count
+            self.target_stamps = np.hstack([self.target_stamps, np.full((count, extra), -np.inf)])
+            self.target_estimates = np.hstack([self.target_estimates, np.zeros((count, extra, 2))])
+            self.target_count = targets
+        if obstacles > self.obstacle_count:
+            extra = obstacles - self.obstacle_count
+            self.obstacle_stamps = np.hstack(
+                [self.obstacle_stamps, np.full((count, extra), -np.inf)]
+            )
+            self.obstacle_estimates = np.hstack(
+                [self.obstacle_estimates, np.zeros((count, extra, 2))]
+            )
+            self.obstacle_count = obstacles
 
     @staticmethod
     def _see(detections: Detections, stamps: NDArray, estimates: NDArray, now: float) -> None:
@@ -324,7 +348,13 @@ class SwarmController:
             self._next_pattern += 1
             self.generations += 1
             field = generate_patterns(
-                targets, obstacles, self.genome, swarm_size, self.upper_options, self.requirement
+                targets,
+                obstacles,
+                self.genome,
+                swarm_size,
+                self.upper_options,
+                self.requirement,
+                cache=self._clusters,
             )
             self.patterns[index] = field
             self.pattern_targets[index] = [
