@@ -60,6 +60,8 @@ def _run(arguments: argparse.Namespace) -> int:
         arguments.snapshot_dir,
         snapshot_size=arguments.snapshot_size,
         progress=sys.stderr.isatty(),
+        live=arguments.live,
+        pace=arguments.pace,
     )
     keys = (
         "entrapment_ratio",
@@ -161,6 +163,18 @@ def build_parser() -> argparse.ArgumentParser:
         default=SNAPSHOT_SIZE,
         metavar="WxH",
         help="snapshot resolution in pixels (default {}x{})".format(*SNAPSHOT_SIZE),
+    )
+    run.add_argument(
+        "--live",
+        nargs="?",
+        const="127.0.0.1:8765",
+        metavar="HOST:PORT",
+        help="serve the run to Foxglove while it simulates (default 127.0.0.1:8765)",
+    )
+    run.add_argument(
+        "--pace",
+        type=float,
+        help="hold the run at this multiple of real time (default 1 with --live, else unpaced)",
     )
     run.set_defaults(handler=_run)
 

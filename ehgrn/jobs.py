@@ -76,9 +76,13 @@ def run_job(
     snapshot_dir: str | Path | None = None,
     progress: bool = False,
     snapshot_size: tuple[int, int] = SNAPSHOT_SIZE,
+    live: str | None = None,
+    pace: float | None = None,
 ) -> dict:
     """Simulate a scene headless; write its log, snapshots and metrics where asked.
 
+    ``live`` (``HOST:PORT``) also serves the run to Foxglove while it simulates; ``pace``
+    holds it at that multiple of real time (default 1 with ``live``, else unpaced).
     SIGTERM is handled like Ctrl-C: the log is finished and the interruption re-raised. A
     physics blow-up removes the log and writes no metrics.
     """
@@ -93,8 +97,10 @@ def run_job(
         raise InputError(
             scene.source, "--snapshots", f"times must lie within [0, {scene.duration:g}] s"
         )
+    address = _live_address(live, pace)
     metrics = MetricsObserver()
     simulation = Simulation(scene, genome, observers=[metrics])
+    server = _start_live(scene, address)
     if log_path:
         simulation.observers.append(
             McapLogger(
@@ -110,6 +116,7 @@ def run_job(
         simulation.observers.append(
             SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)
         )
+    _add_pace_and_live(simulation, server, pace)
     try:
         with _sigterm_as_interrupt():
             simulation.run(progress=progress)
@@ -120,6 +127,47 @@ def run_job(
     if metrics_path:
         write_json(metrics_path, metrics.metrics)
     return metrics.metrics
+
+
+# Live view (contract section 8) --------------------------------------------------------
+def _live_address(live: str | None, pace: float | None) -> tuple[str, int] | None:
+    """Check ``--live`` and ``--pace``, and that the port is free, before anything runs."""
+    import math
+
+    if pace is not None and not (math.isfinite(pace) and pace > 0):
+        raise InputError("command line", "--pace", f"must be a positive number, got {pace}")
+    if live is None:
+        return None
+    from ehgrn.observers.live import check_port_free, parse_address
+
+    host, port = parse_address(live)
+    check_port_free(host, port)
+    return host, port
+
+
+def _start_live(scene: Scene, address: tuple[str, int] | None):
+    if address is None:
+        return None
+    import sys
+
+    from ehgrn.observers.channels import run_channels
+    from ehgrn.observers.live import LiveServer
+
+    server = LiveServer(*address, run_channels(scene))
+    print(f"ehgrn: live view on ws://{server.address} (Foxglove: Open connection)", file=sys.stderr)
+    return server
+
+
+def _add_pace_and_live(simulation, server, pace: float | None) -> None:
+    """The pacer goes before the server, so no message leaves ahead of the pace."""
+    from ehgrn.observers.pace import Pacer
+
+    if pace is None and server is not None:
+        pace = 1.0
+    if pace is not None:
+        simulation.observers.append(Pacer(pace))
+    if server is not None:
+        simulation.observers.append(server)
 
 
 def replay_job(
