@@ -80,6 +80,15 @@ class Rates:
         return count
 
 
+@dataclass(frozen=True)
+class View:
+    """``[view]``: a fixed snapshot frame. Unset, snapshots frame the targets and the swarm
+    (``observers/framing.py``)."""
+
+    center: tuple[float, float] | None = None  # m, the middle of the picture
+    width: float | None = None  # m, the picture's horizontal extent
+
+
 #: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
 NEIGHBOURHOOD_RADIUS = 0.4
 
@@ -106,6 +115,7 @@ class Scene:
     neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
     source: str = "<scene>"
     text: str = ""
+    view: View = field(default_factory=View)
 
     def target_positions(self, time: float) -> NDArray:
         """Target positions (T, 2, m) at ``time`` (s); the array is shared while all stand still."""
@@ -349,6 +359,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
             )
         failures.append(Failure(time, tuple(robots)))
         fields.finish()
+    view = _view(_Fields(root.raw("view", {}), source, "view"))
     root.finish()
     return Scene(
         name=name,
@@ -371,7 +382,22 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         neighbourhood_radius=neighbourhood_radius,
         source=source,
         text=text,
+        view=view,
     )
+
+
+def _view(fields: _Fields) -> View:
+    """``[view] center = [x, y], width = w`` (m): both or neither."""
+    if not (fields.has("center") or fields.has("width")):
+        fields.finish()
+        return View()
+    missing = "width" if fields.has("center") else "center"
+    if not fields.has(missing):
+        raise fields.fail(missing, "is required with center and width together")
+    center = _pair(fields, "center")
+    width = fields.number("width", required=True, positive=True)
+    fields.finish()
+    return View((float(center[0]), float(center[1])), width)
 
 
 def _check_rates(rates: Rates, source: str) -> None:

@@ -1,9 +1,10 @@
 """PNG snapshots rendered headless with MuJoCo's offscreen renderer (OSMesa or EGL).
 
-A camera above the scene frames the robots, targets, obstacles and the current pattern,
-like the paper's Figs. 4 and 6. Robots (7 cm) would be a pixel or two at that range, so
-each carries a marker disc coloured by role; curves and slots are drawn as markers that
-are not part of the physics.
+A camera above the scene shows the frame ``observers/framing.py`` chose (the targets and
+the swarm, like the paper's Figs. 4 and 6); an obstacle or robot outside it is drawn as an
+arrow at the frame's edge, pointing at it. Robots (7 cm) would be a pixel or two at that
+range, so each carries a marker disc coloured by role; curves and slots are drawn as
+markers that are not part of the physics.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn.errors import SimulationError
+from ehgrn.observers.framing import Frame
 from ehgrn.observers.overlay import SNAPSHOT_SIZE, Overlay
 from ehgrn.outputs import atomic_path
 
@@ -24,6 +26,9 @@ STOPPED = np.array([0.4, 0.4, 0.4, 1.0], dtype=np.float32)
 CURVE = np.array([0.95, 0.55, 0.1, 1.0], dtype=np.float32)
 SLOT = np.array([0.95, 0.8, 0.1, 1.0], dtype=np.float32)
 TARGET = np.array([0.85, 0.1, 0.1, 1.0], dtype=np.float32)
+OBSTACLE = np.array([0.2, 0.2, 0.25, 1.0], dtype=np.float32)
+ARROW_LENGTH = 0.05  # of the frame's width
+ARROW_SECTORS = 16  # robots outside the frame share one arrow per sector of direction
 
 
 def snapshot_name(time: float) -> str:
@@ -31,12 +36,37 @@ def snapshot_name(time: float) -> str:
     return f"t{time:06.2f}.png"
 
 
-def frame_camera(points: NDArray, fovy_deg: float, aspect: float, margin: float = 3.0):
-    """A top-down camera (lookat, distance) that holds every point with ``margin`` (m)."""
-    low, high = points.min(axis=0) - margin, points.max(axis=0) + margin
-    half_height = max((high[1] - low[1]) / 2, (high[0] - low[0]) / 2 / aspect)
-    distance = half_height / np.tan(np.radians(fovy_deg) / 2)
-    return np.array([*(low + high) / 2, 0.0]), float(distance)
+def camera_distance(frame: Frame, fovy_deg: float, aspect: float) -> float:
+    """How high (m) a top-down camera of vertical field ``fovy_deg`` sits to show ``frame``."""
+    half_height = frame.half_extents(aspect)[1]
+    return float(half_height / np.tan(np.radians(fovy_deg) / 2))
+
+
+def edge_arrows(frame: Frame, aspect: float, points: NDArray) -> list[tuple[NDArray, NDArray]]:
+    """(tail, tip) on the frame's edge, pointing from its centre towards each point."""
+    half = frame.half_extents(aspect)
+    length = ARROW_LENGTH * frame.width
+    arrows = []
+    for point in np.asarray(points, dtype=float).reshape(-1, 2):
+        direction = point - frame.center
+        norm = float(np.hypot(*direction))
+        if norm == 0:
+            continue
+        scale = min(half[axis] / abs(direction[axis]) for axis in (0, 1) if direction[axis])
+        tip = frame.center + direction * scale - direction / norm * 0.3 * length
+        arrows.append((tip - direction / norm * length, tip))
+    return arrows
+
+
+def by_sector(frame: Frame, points: NDArray, sectors: int = ARROW_SECTORS) -> NDArray:
+    """The centroid of the points in each sector of direction seen from the frame's centre."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if not len(points):
+        return points
+    offsets = points - frame.center
+    sector = np.floor((np.arctan2(offsets[:, 1], offsets[:, 0]) + np.pi) / (2 * np.pi) * sectors)
+    sector = np.minimum(sector.astype(int), sectors - 1)
+    return np.array([points[sector == k].mean(axis=0) for k in np.unique(sector)])
 
 
 class SnapshotRenderer:
@@ -45,9 +75,9 @@ class SnapshotRenderer:
     def __init__(
         self,
         model: mujoco.MjModel,
-        framing_points: NDArray,
         width: int = SNAPSHOT_SIZE[0],
         height: int = SNAPSHOT_SIZE[1],
+        obstacle_radii: NDArray | None = None,
     ) -> None:
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
@@ -58,37 +88,45 @@ class SnapshotRenderer:
                 f"offscreen rendering failed ({error}); install libosmesa6 or an EGL driver"
             ) from None
         self.model = model
+        self.aspect = width / height
+        self.obstacle_radii = np.zeros(0) if obstacle_radii is None else obstacle_radii
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        lookat, distance = frame_camera(framing_points, model.vis.global_.fovy, width / height)
-        self.camera.lookat[:] = lookat
-        self.camera.distance = distance
         self.camera.elevation = -90.0
         self.camera.azimuth = 90.0
-        self.marker_radius = max(0.15, distance * 0.009)
 
-    def render(self, data: mujoco.MjData, overlay: Overlay) -> NDArray:
+    def render(self, data: mujoco.MjData, overlay: Overlay, frame: Frame) -> NDArray:
+        distance = camera_distance(frame, self.model.vis.global_.fovy, self.aspect)
+        self.camera.lookat[:] = [*frame.center, 0.0]
+        self.camera.distance = distance
+        marker = max(0.15, distance * 0.009)
         self.renderer.update_scene(data, camera=self.camera)
         scene = self.renderer.scene
         for curve in overlay.curves:
             for start, end in zip(curve[:-1], curve[1:], strict=True):
-                self._line(scene, start, end, CURVE, 0.25 * self.marker_radius)
+                self._line(scene, start, end, CURVE, 0.25 * marker)
         for slot in overlay.slots:
-            self._disc(scene, slot, 0.45 * self.marker_radius, SLOT, 0.04)
+            self._disc(scene, slot, 0.45 * marker, SLOT, 0.04)
         for index, position in enumerate(overlay.positions):
             colour = (
                 STOPPED
                 if not overlay.active[index]
                 else (ORGANISING if overlay.organising[index] else FOLLOWING)
             )
-            self._disc(scene, position, self.marker_radius, colour, 0.08)
+            self._disc(scene, position, marker, colour, 0.08)
         for target in overlay.target_positions:
-            self._disc(scene, target, 1.6 * self.marker_radius, TARGET, 0.06)
+            self._disc(scene, target, 1.6 * marker, TARGET, 0.06)
+        obstacles = overlay.obstacle_positions
+        away = frame.outside(obstacles, self.aspect, self.obstacle_radii[: len(obstacles)])
+        robots = frame.outside(overlay.positions, self.aspect)
+        outside = by_sector(frame, overlay.positions[robots])
+        for points, colour in ((obstacles[away], OBSTACLE), (outside, FOLLOWING)):
+            for tail, tip in edge_arrows(frame, self.aspect, points):
+                self._arrow(scene, tail, tip, colour, 0.35 * marker)
         return self.renderer.render()
 
-    def save(self, data: mujoco.MjData, overlay: Overlay, path: str | Path) -> None:
-        pixels = self.render(data, overlay)
-        write_png(path, pixels)
+    def save(self, data: mujoco.MjData, overlay: Overlay, frame: Frame, path: str | Path) -> None:
+        write_png(path, self.render(data, overlay, frame))
 
     def close(self) -> None:
         self.renderer.close()
@@ -127,6 +165,20 @@ class SnapshotRenderer:
         )
         _flat(geom)
         scene.ngeom += 1
+
+    def _arrow(self, scene, tail, tip, rgba, width) -> None:
+        """A flat arrow seen from above: a shaft and two barbs."""
+        along = (tip - tail) / np.hypot(*(tip - tail))
+        barb = 0.35 * np.hypot(*(tip - tail))
+        for angle in (np.radians(150), np.radians(-150)):
+            rotated = np.array(
+                [
+                    along[0] * np.cos(angle) - along[1] * np.sin(angle),
+                    along[0] * np.sin(angle) + along[1] * np.cos(angle),
+                ]
+            )
+            self._line(scene, tip, tip + barb * rotated, rgba, width)
+        self._line(scene, tail, tip, rgba, width)
 
 
 def _flat(geom: mujoco.MjvGeom) -> None:

@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 
 from ehgrn.errors import InputError
+from ehgrn.observers.framing import Framer
 from ehgrn.observers.log_reader import RunLog, read_log
 from ehgrn.observers.overlay import SNAPSHOT_SIZE, Overlay
 from ehgrn.observers.render import SnapshotRenderer, snapshot_name
-from ehgrn.observers.snapshots import framing_points
 from ehgrn.outputs import atomic_path
 from ehgrn.sim.arena import build_arena
 
@@ -22,9 +22,12 @@ class Replayer:
         self.log = log
         self.arena = build_arena(log.scene, log.start_poses)
         self.data = mujoco.MjData(self.arena.model)
-        self.renderer = SnapshotRenderer(
-            self.arena.model, framing_points(log.scene, log.start_poses), *size
-        )
+        self.size = size
+        self.renderer = SnapshotRenderer(self.arena.model, *size, log.scene.obstacle_radii)
+
+    def framer(self) -> Framer:
+        """A fresh framer: fed the log's overlays in order, it frames them as the run did."""
+        return Framer(self.log.scene, self.log.start_poses, self.size[0] / self.size[1])
 
     def __enter__(self) -> Replayer:
         return self
@@ -46,11 +49,25 @@ class Replayer:
             data.mocap_pos[arena.obstacle_mocap, :2] = overlay.obstacle_positions
         mujoco.mj_forward(arena.model, data)
 
-    def snapshot(self, time: float, directory: str | Path) -> Path:
-        overlay = self.log.overlay_at(time)
+    def snapshots(self, times: list[float], directory: str | Path) -> list[Path]:
+        """The snapshot at each time: the first logged state at or after it, or the last."""
+        framer, pending, written = self.framer(), sorted(times), {}
+        overlay = frame = None
+        for overlay in self.log.overlays():
+            frame = framer.update(overlay)
+            while pending and overlay.time >= pending[0] - 1e-6:
+                time = pending.pop(0)
+                written[time] = self._save(overlay, frame, time, directory)
+            if not pending:
+                break
+        for time in pending:
+            written[time] = self._save(overlay, frame, time, directory)
+        return [written[time] for time in times]
+
+    def _save(self, overlay: Overlay, frame, time: float, directory: str | Path) -> Path:
         self.pose(overlay)
         path = Path(directory) / snapshot_name(time)
-        self.renderer.save(self.data, overlay, path)
+        self.renderer.save(self.data, overlay, frame, path)
         return path
 
     def video(self, path: str | Path, fps: float | None = None) -> int:
@@ -68,9 +85,11 @@ class Replayer:
                 temporary, format="FFMPEG", fps=rate, codec="libx264", macro_block_size=8
             )
             try:
+                framer = self.framer()
                 for overlay in self.log.overlays():
                     self.pose(overlay)
-                    writer.append_data(self.renderer.render(self.data, overlay))
+                    frame = framer.update(overlay)
+                    writer.append_data(self.renderer.render(self.data, overlay, frame))
                     frames += 1
             finally:
                 writer.close()
@@ -85,7 +104,7 @@ def replay(
     size: tuple[int, int] = SNAPSHOT_SIZE,
 ) -> list[Path]:
     with Replayer(read_log(log_path), size) as replayer:
-        written = [replayer.snapshot(time, snapshot_dir) for time in snapshot_times]
+        written = replayer.snapshots(snapshot_times, snapshot_dir)
         if video_path:
             replayer.video(video_path)
             written.append(Path(video_path))

@@ -6,29 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ehgrn.observers.framing import Framer
 from ehgrn.observers.overlay import SNAPSHOT_SIZE, Overlay
 from ehgrn.observers.render import SnapshotRenderer, snapshot_name
 from ehgrn.samples import Sample
 from ehgrn.upper.pattern import Pattern
-
-
-def framing_points(scene, start_poses: np.ndarray) -> np.ndarray:
-    """Everything a picture must hold: spawn, targets and obstacles over the whole run."""
-    times = np.linspace(0.0, scene.duration, 13)
-    parts = [start_poses[:, :2]]
-    parts += [scene.target_positions(t) for t in times]
-    parts += [scene.obstacle_positions(t) for t in times]
-    parts += [
-        scene.target_positions(t) + offset
-        for t in (0.0, scene.duration)
-        for offset in (
-            [scene.requirement.d_max, 0],
-            [-scene.requirement.d_max, 0],
-            [0, scene.requirement.d_max],
-            [0, -scene.requirement.d_max],
-        )
-    ]
-    return np.vstack([p.reshape(-1, 2) for p in parts])
 
 
 def overlay_from_sample(sample: Sample, curves: list[Pattern] | None) -> Overlay:
@@ -60,22 +42,26 @@ class SnapshotObserver:
 
     def start(self, simulation) -> None:
         self.simulation = simulation
+        scene = simulation.scene
         self.renderer = SnapshotRenderer(
-            simulation.model,
-            framing_points(simulation.scene, simulation.start_poses),
-            self.width,
-            self.height,
+            simulation.model, self.width, self.height, scene.obstacle_radii
         )
+        self.framer = Framer(scene, simulation.start_poses, self.width / self.height)
         self.pending = list(self.times)
         self.curves = None
 
     def sample(self, sample: Sample) -> None:
+        """Every sample moves the frame (a following frame is smoothed over them all)."""
         if sample.curves is not None:
             self.curves = sample.curves
+        if not self.pending:
+            return
+        overlay = overlay_from_sample(sample, self.curves)
+        frame = self.framer.update(overlay)
         while self.pending and sample.time >= self.pending[0] - 1e-6:
             requested = self.pending.pop(0)
             path = self.directory / snapshot_name(requested)
-            self.renderer.save(self.simulation.data, overlay_from_sample(sample, self.curves), path)
+            self.renderer.save(self.simulation.data, overlay, frame, path)
             self.written.append(path)
 
     def finish(self, simulation) -> None:
