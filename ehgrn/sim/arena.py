@@ -7,16 +7,15 @@ Wheel limits follow from the scene's speed cap: a wheel rim never exceeds ``max_
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import resources
-from pathlib import Path
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.model_files import models_dir
 from ehgrn.scene import Scene
 
-MODELS = Path(str(resources.files("ehgrn") / "models"))  # the repository's models/, packaged
+MODELS = models_dir()  # the repository's models/ (one copy; packaged by setup.py)
 ROBOT_FILE = MODELS / "epuck.xml"
 WHEEL_RADIUS = 0.0205  # m
 AXLE_LENGTH = 0.053  # m, wheel separation
