@@ -98,6 +98,7 @@ def sample_metrics(sample: MetricSample, d_min: float, d_max: float) -> dict:
         "pattern_count": int(sample.pattern_count),
         "robot_contacts": int(sample.new_robot_contacts),
         "max_speed": float(sample.max_speed_since_last),
+        "min_slot_spacing": min_slot_spacing([sample]),
     }
 
 

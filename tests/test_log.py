@@ -321,6 +321,8 @@ def test_the_metrics_channel_plots_the_runs_metrics_over_time(logged_run):
     )
     assert max(row["max_speed"] for row in rows) == pytest.approx(metrics["max_speed"])
     assert sum(row["robot_contacts"] for row in rows) == metrics["robot_collisions"]
+    spacings = [row["min_slot_spacing"] for row in rows if row["min_slot_spacing"] is not None]
+    assert min(spacings) == pytest.approx(metrics["min_slot_spacing"])
 
 
 def test_replay_snapshots_match_the_runs(logged_run, tmp_path):

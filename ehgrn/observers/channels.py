@@ -336,6 +336,10 @@ METRICS_SCHEMA = {
             "type": "number",
             "description": "largest planar robot speed (m/s) since the last sample",
         },
+        "min_slot_spacing": {
+            **_NUMBER_OR_NULL,
+            "description": "smallest slot spacing (m) of a pattern regenerated at this sample",
+        },
     },
     "additionalProperties": {"type": ["number", "boolean", "null"]},
 }
