@@ -127,6 +127,15 @@ class Rates:
         return count
 
 
+@dataclass(frozen=True)
+class View:
+    """``[view]``: a fixed snapshot frame. Unset, snapshots frame the targets and the swarm
+    (``observers/framing.py``)."""
+
+    center: tuple[float, float] | None = None  # m, the middle of the picture
+    width: float | None = None  # m, the picture's horizontal extent
+
+
 #: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
 NEIGHBOURHOOD_RADIUS = 0.4
 
@@ -157,6 +166,7 @@ class Scene:
     evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
     source: str = "<scene>"
     text: str = ""
+    view: View = field(default_factory=View)
 
     def target_positions(self, time: float) -> NDArray:
         """Target positions (T, 2, m) at ``time`` (s); the array is shared while all stand still."""
@@ -412,6 +422,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
             )
         failures.append(Failure(time, tuple(robots)))
         fields.finish()
+    view = _view(_Fields(root.raw("view", {}), source, "view"))
     root.finish()
     scene = Scene(
         name=name,
@@ -438,6 +449,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         evade=tuple(evade) if any(e is not None for e in evade) else (),
         source=source,
         text=text,
+        view=view,
     )
     check_limits(scene)
     # Upper layer: refuse target layouts whose grid would be too large (ehgrn.upper.grid).
@@ -475,6 +487,18 @@ def _evade(fields: _Fields, source: str, name: str) -> Evade | None:
     )
     table.finish()
     return evade
+def _view(fields: _Fields) -> View:
+    """``[view] center = [x, y], width = w`` (m): both or neither."""
+    if not (fields.has("center") or fields.has("width")):
+        fields.finish()
+        return View()
+    missing = "width" if fields.has("center") else "center"
+    if not fields.has(missing):
+        raise fields.fail(missing, "is required with center and width together")
+    center = _pair(fields, "center")
+    width = fields.number("width", required=True, positive=True)
+    fields.finish()
+    return View((float(center[0]), float(center[1])), width)
 
 
 def _check_rates(rates: Rates, source: str) -> None:
