@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn.errors import InputError, read_input
-from ehgrn.upper.options import PatternRequirement
+from ehgrn.upper.options import PatternRequirement, option
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,7 +57,7 @@ def whole_ratio(fast: float, slow: float) -> int | None:
 class Rates:
     """Loop rates (Hz): physics > control > upper layer, each a whole multiple of the next."""
 
-    physics: float = 200.0
+    physics: float = 100.0
     control: float = 20.0
     upper: float = 2.0
     log: float = 10.0
@@ -78,6 +78,21 @@ class Rates:
                 f"{fast} rate {getattr(self, fast):g} Hz"
             )
         return count
+
+
+#: Robot base joint models (docs/model.md, "Base and rate").
+BASES = ("planar", "free")
+
+
+@dataclass(frozen=True)
+class Physics:
+    """How the robots are modelled in MuJoCo (``[physics]``; evidence in models/README.md)."""
+
+    base: str = option(
+        "planar",
+        'robot base joints: "planar" (slide x, y, z and a yaw hinge, no casters) or "free" '
+        "(a free joint on two wheels and two frictionless casters)",
+    )
 
 
 #: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
@@ -104,6 +119,7 @@ class Scene:
     rates: Rates = field(default_factory=Rates)
     failures: tuple[Failure, ...] = ()
     neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
+    physics: Physics = field(default_factory=Physics)
     source: str = "<scene>"
     text: str = ""
 
@@ -332,6 +348,12 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     rates_table.finish()
     _check_rates(rates, source)
 
+    physics_table = _Fields(root.raw("physics", {}), source, "physics")
+    physics = Physics(base=physics_table.string("base", Physics().base))
+    if physics.base not in BASES:
+        raise physics_table.fail("base", f"must be one of {', '.join(BASES)}, got {physics.base!r}")
+    physics_table.finish()
+
     failures = []
     for index, table in enumerate(_table_list(root, "failures", 0)):
         fields = _Fields(table, source, f"failures[{index}]")
@@ -369,6 +391,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         rates=rates,
         failures=tuple(failures),
         neighbourhood_radius=neighbourhood_radius,
+        physics=physics,
         source=source,
         text=text,
     )

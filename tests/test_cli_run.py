@@ -15,8 +15,15 @@ def test_export_writes_an_mjcf_with_every_robot_target_and_obstacle(tmp_path):
     assert main(["export", str(scene_path), "-o", str(out)]) == 0
     model = mujoco.MjModel.from_xml_path(str(out))
     scene = load_scene(scene_path)
-    free_joints = np.sum(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)
-    assert free_joints == scene.robot_count
+    yaw = mujoco.mjtObj.mjOBJ_JOINT
+    assert all(mujoco.mj_name2id(model, yaw, f"robot{i}/root_yaw") >= 0 for i in range(20))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(
+        model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "spawn")
+    )
+    mujoco.mj_forward(model, data)
+    robot = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "robot0/epuck")
+    assert np.hypot(*data.xpos[robot, :2]) > 1.0, "the spawn keyframe places the robots"
     assert model.nu == 2 * scene.robot_count
     assert model.nmocap == len(scene.targets) + len(scene.obstacles)
     assert model.opt.timestep == pytest.approx(1 / scene.rates.physics)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from ehgrn.errors import SimulationError
-from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
+from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController, sense
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.observers.metrics_observer import MetricsObserver
@@ -64,10 +64,9 @@ def test_robots_converge_onto_the_ring_and_keep_apart():
 
 def test_diffusion_points_away_from_neighbours_within_reach():
     positions = np.array([[0.0, 0.0]])
-    sources = np.array([[0.3, 0.0], [0.0, -0.2], [5.0, 5.0]])
-    mask = np.array([[True, True, False]])
-    pushed = diffusion(positions, sources, mask)
-    assert np.allclose(pushed, [[-1.0, 1.0]])
+    sources = np.array([[0.3, 0.0], [0.0, -0.2], [0.0, 0.0]])
+    pushed = diffusion(positions, np.zeros(3, dtype=np.int64), sources)
+    assert np.allclose(pushed, [[-1.0, 1.0]]), "a source at the robot itself pushes nowhere"
 
 
 def test_an_obstacle_inside_r_n_pushes_a_robot_off_its_slot():
@@ -94,21 +93,19 @@ def test_obstacle_near_a_robot_moves_it_in_the_simulation():
 
 def _chain_sensing(count: int, spacing: float) -> Sensing:
     positions = np.column_stack([spacing * np.arange(count), np.zeros(count)])
-    gaps = np.abs(positions[:, None, 0] - positions[None, :, 0])
-    links = gaps <= 5.0
-    np.fill_diagonal(links, False)
     target = np.array([[-3.0, 0.0]])
-    return Sensing(
-        time=0.0,
-        positions=positions,
-        headings=np.zeros(count),
-        active=np.ones(count, bool),
-        target_positions=target,
-        target_visible=np.linalg.norm(positions - target, axis=1)[:, None] <= 4.0,
-        obstacle_positions=np.zeros((0, 2)),
-        obstacle_radii=np.zeros(0),
-        obstacle_visible=np.zeros((count, 0), bool),
-        radio_links=links,
+    none = np.zeros((0, 2))
+    return sense(
+        0.0,
+        positions,
+        np.zeros(count),
+        np.ones(count, bool),
+        target,
+        none,
+        np.zeros(0),
+        sensing_range=4.0,
+        comm_range=5.0,
+        neighbourhood_radius=0.4,
     )
 
 
@@ -149,19 +146,19 @@ def test_a_physics_blow_up_stops_the_run_with_a_clear_error(monkeypatch, tmp_pat
 def test_organisers_give_every_robot_its_own_slot_where_eq20_alone_bunches_them():
     count = 6
     positions = np.column_stack([np.linspace(-1.0, 1.0, count), np.full(count, -5.0)])
-    links = ~np.eye(count, dtype=bool)
-    sensing = Sensing(
-        time=0.0,
-        positions=positions,
-        headings=np.zeros(count),
-        active=np.ones(count, bool),
-        target_positions=np.zeros((1, 2)),
-        target_visible=np.ones((count, 1), bool),
-        obstacle_positions=np.zeros((0, 2)),
-        obstacle_radii=np.zeros(0),
-        obstacle_visible=np.zeros((count, 0), bool),
-        radio_links=links,
+    sensing = sense(
+        0.0,
+        positions,
+        np.zeros(count),
+        np.ones(count, bool),
+        np.zeros((1, 2)),
+        np.zeros((0, 2)),
+        np.zeros(0),
+        sensing_range=10.0,
+        comm_range=5.0,
+        neighbourhood_radius=0.4,
     )
+    assert len(sensing.radio_pairs) == count * (count - 1), "everyone hears everyone"
     import dataclasses
 
     chosen = {}

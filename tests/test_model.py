@@ -1,12 +1,15 @@
 """The e-puck model in MuJoCo Menagerie's manner: it loads, and steps under random controls
 without a single MuJoCo warning."""
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
 
-from ehgrn.scene import parse_scene
-from ehgrn.sim.arena import MODELS, build_arena, spawn_poses
+from ehgrn.scene import BASES, Physics, Rates, parse_scene
+from ehgrn.sim.arena import MODELS, VISUAL_GROUP, build_arena, spawn_poses
+from ehgrn.sim.fidelity import OBSTACLE_SPEED, PROBES
 
 from .conftest import MINIMAL_SCENE
 
@@ -35,10 +38,13 @@ def test_scene_steps_one_second_under_random_controls_without_warnings(scene_fil
     assert abs(data.qpos[2]) < 0.01, "the robot stays on the floor"
 
 
-def test_arena_of_twenty_robots_steps_without_warnings():
+@pytest.mark.parametrize("base", BASES)
+def test_arena_of_twenty_robots_steps_without_warnings(base):
     scene = parse_scene(MINIMAL_SCENE.replace("count = 4", "count = 20"))
+    scene = dataclasses.replace(scene, physics=Physics(base=base))
     arena = build_arena(scene, spawn_poses(scene, np.random.default_rng(3)))
     data = mujoco.MjData(arena.model)
+    mujoco.mj_resetDataKeyframe(arena.model, data, arena.spawn_key)
     assert _step_randomly(arena.model, data, 1.0, seed=1) == [0] * len(data.warning)
     heights = data.qpos[arena.robot_qpos + 2]
     assert np.all(np.abs(heights) < 0.01)
@@ -60,3 +66,75 @@ def test_spawn_keeps_robots_apart_inside_the_disc():
     np.fill_diagonal(gaps, np.inf)
     assert gaps.min() >= 0.25
     assert np.all(np.linalg.norm(poses[:, :2] - scene.spawn_center, axis=1) <= scene.spawn_radius)
+
+
+# Fidelity of the default base and rate against the reference (free base, 200 Hz) -----------
+REFERENCE = ("free", 200.0)
+DEFAULT = (Physics().base, Rates().physics)
+
+
+@pytest.fixture(scope="module")
+def probes():
+    return {
+        variant: {name: probe(*variant) for name, probe in PROBES.items()}
+        for variant in (REFERENCE, DEFAULT)
+    }
+
+
+def test_default_base_drives_straight_like_the_reference(probes):
+    fast, reference = probes[DEFAULT]["straight"], probes[REFERENCE]["straight"]
+    assert fast["speed_ratio"] == pytest.approx(reference["speed_ratio"], abs=0.01)
+    assert fast["speed_ratio"] > 0.98 and fast["peak_speed_ratio"] <= 1.0
+    assert fast["restart_peak_ratio"] <= 1.01, "no overshoot when the wheels start again"
+    assert fast["heading_drift"] < 1e-6 and fast["lift"] < 1e-3
+    assert fast["warnings"] == 0
+
+
+def test_default_base_turns_in_place_like_the_reference(probes):
+    fast, reference = probes[DEFAULT]["turn"], probes[REFERENCE]["turn"]
+    assert fast["yaw_rate_ratio"] == pytest.approx(reference["yaw_rate_ratio"], abs=0.01)
+    assert fast["centre_drift"] < 1e-3 and fast["warnings"] == 0
+
+
+def test_head_on_crash_stays_shallow_and_on_the_floor(probes):
+    fast = probes[DEFAULT]["crash"]
+    assert 0 < fast["overlap"] < 0.02, "shells touch but sink less than 2 cm into each other"
+    assert fast["lift"] < 0.005 and fast["tilt"] < 1e-6
+    assert fast["speed_after_touch"] <= 0.8 and fast["warnings"] == 0
+
+
+def test_obstacle_pushes_a_robot_as_the_reference_does(probes):
+    fast, reference = probes[DEFAULT]["push"], probes[REFERENCE]["push"]
+    assert fast["travel"] == pytest.approx(reference["travel"], rel=0.03)
+    assert fast["top_speed"] <= 1.05 * OBSTACLE_SPEED, "a pushed robot is not flung"
+    assert 0 < fast["overlap"] < 0.03 and fast["warnings"] == 0
+
+
+@pytest.mark.parametrize("base", BASES)
+def test_poses_written_are_the_poses_read_for_both_bases(base):
+    scene = dataclasses.replace(parse_scene(MINIMAL_SCENE), physics=Physics(base=base))
+    poses = spawn_poses(scene, np.random.default_rng(2))
+    arena = build_arena(scene, poses)
+    data = mujoco.MjData(arena.model)
+    mujoco.mj_resetDataKeyframe(arena.model, data, arena.spawn_key)
+    positions, headings = arena.poses(data.qpos)
+    assert np.allclose(positions, poses[:, :2]) and np.allclose(headings, poses[:, 2])
+    mujoco.mj_forward(arena.model, data)
+    bodies = [
+        mujoco.mj_name2id(arena.model, mujoco.mjtObj.mjOBJ_BODY, f"robot{i}/epuck")
+        for i in range(4)
+    ]
+    assert np.allclose(data.xpos[bodies, :2], poses[:, :2]), "the joints put the bodies there"
+
+
+def test_physics_model_is_lean_and_render_model_is_full():
+    scene = parse_scene(MINIMAL_SCENE)
+    poses = spawn_poses(scene, np.random.default_rng(0))
+    lean, full = build_arena(scene, poses), build_arena(scene, poses, visual=True)
+    assert lean.model.nq == full.model.nq and lean.model.nu == full.model.nu
+    assert not np.any(lean.model.geom_group == VISUAL_GROUP)
+    assert np.count_nonzero(full.model.geom_group == VISUAL_GROUP) == 5 * 4
+    robot_geoms = lean.model.geom_bodyid > 0
+    assert np.count_nonzero(robot_geoms & (lean.model.geom_contype == 1)) == 2 * 4, (
+        "a planar robot touches the floor with its two wheels only"
+    )

@@ -13,6 +13,7 @@ def test_minimal_scene_takes_documented_defaults():
     assert scene.sensing_range == 10.0 and scene.comm_range == 5.0
     assert scene.requirement.d_min == 2.0 and scene.params == "default"
     assert scene.obstacles == () and scene.obstacles_in_upper_layer
+    assert scene.physics.base == "planar" and scene.rates.physics == 100.0
 
 
 def test_path_interpolates_and_holds_its_last_point():
@@ -69,6 +70,9 @@ def test_every_shipped_scene_is_valid():
             "> 0",
         ),
         (lambda t: t + "[rates]\ncontrol_hz = 30.0\n", "rates.control_hz", "whole number"),
+        (lambda t: t + '[physics]\nbase = "wheeled"\n', "physics.base", "planar, free"),
+        (lambda t: t + "[physics]\nbase = 3\n", "physics.base", "non-empty string"),
+        (lambda t: t + "[physics]\nsolver = 1\n", "physics.solver", "not a known key"),
         (lambda t: t.replace("[[targets]]\nposition = [0.0, 0.0]\n", ""), "targets", "at least 1"),
     ],
 )

@@ -65,7 +65,7 @@ def measure(count: int, seconds: float) -> tuple[float, float]:
     simulation.run()
     full = time.perf_counter() - started
     model, data = simulation.model, simulation.data
-    mujoco.mj_resetData(model, data)
+    mujoco.mj_resetDataKeyframe(model, data, simulation.arena.spawn_key)
     mujoco.mj_forward(model, data)
     substeps = simulation.physics_per_control
     started = time.perf_counter()

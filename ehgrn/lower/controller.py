@@ -17,7 +17,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ehgrn.geometry import pairwise_distances
+from ehgrn.geometry import pairs_between, pairs_within
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.lower.slots import nearest_slots
@@ -30,33 +30,84 @@ NO_PATTERN = -1
 
 @dataclass(frozen=True)
 class Sensing:
-    """What the robots' sensors and radios give at one instant (filled by the simulator)."""
+    """What the robots' sensors and radios give at one instant (filled by the simulator).
+
+    Every relation between robots, and between robots and targets or obstacles, is an edge
+    list, never an (N, N) table: the cost of a step grows with the robots and their
+    neighbours, not with the square of the swarm. Pairs are sorted by their first column,
+    then their second.
+    """
 
     time: float  # s
     positions: NDArray  # (N, 2) m, own localisation
     headings: NDArray  # (N,) rad
     active: NDArray[np.bool_]  # (N,) robots still working (stopped ones neither move nor talk)
-    target_positions: NDArray  # (T, 2) m, readable only where visible
-    target_visible: NDArray[np.bool_]  # (N, T) within sensing range
+    target_positions: NDArray  # (T, 2) m, readable only where sensed
+    target_pairs: NDArray[np.int64]  # (K, 2) robot, target: the target is within sensing range
     obstacle_positions: NDArray  # (O, 2) m
     obstacle_radii: NDArray  # (O,) m
-    obstacle_visible: NDArray[np.bool_]  # (N, O) within sensing range
-    radio_links: NDArray[np.bool_]  # (N, N) within comm range, both active, no self-links
-    robot_distances: NDArray | None = None  # (N, N) m, range-and-bearing sensing of robots
-    obstacle_distances: NDArray | None = None  # (N, O) m, to obstacle centres
+    obstacle_pairs: NDArray[np.int64]  # (G, 2) robot, obstacle: its surface within sensing range
+    obstacle_distances: NDArray  # (G,) m, robot to obstacle centre, per obstacle pair
+    radio_pairs: NDArray[np.int64]  # (E, 2) i -> j: j within comm range, both active, i != j
+    radio_distances: NDArray  # (E,) m, per radio pair
+    neighbour_pairs: NDArray[np.int64]  # (F, 2) i, j: j within r_n of i (working or not), i != j
+    neighbour_distances: NDArray  # (F,) m, range-and-bearing distance, per neighbour pair
 
-    def __post_init__(self) -> None:
-        """Distance tables the filler did not supply are derived once, here."""
-        if self.robot_distances is None:
-            object.__setattr__(
-                self, "robot_distances", pairwise_distances(self.positions, self.positions)
-            )
-        if self.obstacle_distances is None:
-            object.__setattr__(
-                self,
-                "obstacle_distances",
-                pairwise_distances(self.positions, self.obstacle_positions),
-            )
+    @property
+    def target_visible(self) -> NDArray[np.bool_]:
+        """(N, T) which targets each robot senses (for observers and tests, not the loop)."""
+        return _dense(self.target_pairs, len(self.positions), len(self.target_positions))
+
+    @property
+    def obstacle_visible(self) -> NDArray[np.bool_]:
+        """(N, O) which obstacles each robot senses (for observers and tests, not the loop)."""
+        return _dense(self.obstacle_pairs, len(self.positions), len(self.obstacle_positions))
+
+
+def _dense(pairs: NDArray[np.int64], rows: int, columns: int) -> NDArray[np.bool_]:
+    table = np.zeros((rows, columns), dtype=bool)
+    table[pairs[:, 0], pairs[:, 1]] = True
+    return table
+
+
+def sense(
+    time: float,
+    positions: NDArray,
+    headings: NDArray,
+    active: NDArray[np.bool_],
+    target_positions: NDArray,
+    obstacle_positions: NDArray,
+    obstacle_radii: NDArray,
+    sensing_range: float,
+    comm_range: float,
+    neighbourhood_radius: float,
+) -> Sensing:
+    """Ideal sensing from true poses (KD-trees, O(N log N + pairs)): targets and obstacle
+    surfaces within ``sensing_range``, radio links within ``comm_range`` between working
+    robots, and every robot within ``neighbourhood_radius`` (r_n) of another, all in m."""
+    target_pairs, _ = pairs_between(positions, target_positions, sensing_range)
+    reach = sensing_range + (float(np.max(obstacle_radii)) if len(obstacle_radii) else 0.0)
+    obstacle_pairs, obstacle_distances = pairs_between(positions, obstacle_positions, reach)
+    seen = obstacle_distances - obstacle_radii[obstacle_pairs[:, 1]] <= sensing_range
+    radio_pairs, radio_distances = pairs_within(positions, comm_range)
+    talking = active[radio_pairs[:, 0]] & active[radio_pairs[:, 1]]
+    neighbour_pairs, neighbour_distances = pairs_within(positions, neighbourhood_radius)
+    return Sensing(
+        time=time,
+        positions=positions,
+        headings=headings,
+        active=active,
+        target_positions=target_positions,
+        target_pairs=target_pairs,
+        obstacle_positions=obstacle_positions,
+        obstacle_radii=obstacle_radii,
+        obstacle_pairs=obstacle_pairs[seen],
+        obstacle_distances=obstacle_distances[seen],
+        radio_pairs=radio_pairs[talking],
+        radio_distances=radio_distances[talking],
+        neighbour_pairs=neighbour_pairs,
+        neighbour_distances=neighbour_distances,
+    )
 
 
 @dataclass(frozen=True)
@@ -70,6 +121,9 @@ class ControllerSettings:
     #: "assignment": slots assigned by the organisers (minimum total squared distance);
     #: "nearest": every robot takes its nearest slot, the paper's Eq. 20 alone.
     slot_rule: str = "assignment"
+    #: The central assignment (O(n^3)) runs only for groups of at most this many robots;
+    #: larger groups take their nearest slots (Eq. 20).
+    assignment_limit: int = 100
     #: Wheel rims are commanded to at most (1 - margin) * max_speed: contact dynamics were
     #: measured to carry the body up to 1 % past its rims (docs/model.md).
     speed_margin: float = 0.02
@@ -111,6 +165,8 @@ class SwarmController:
         self._next_pattern = 0
         self.regenerations = 0
         self._cache: dict[bytes, int] = {}
+        self._slot_table = _slot_table({})
+        self._assigned_counts: dict[int, int] = {}
 
     # Upper layer -------------------------------------------------------------------------
     def update_patterns(self, sensing: Sensing) -> None:
@@ -119,31 +175,40 @@ class SwarmController:
         Sightings of targets and obstacles and the number of working robots flood through
         the radio graph, so every robot of a connected component ends with the same inputs
         (their converged value is taken here); the organising robots of a component then
-        share one computation, whose result would be identical for each.
+        share one computation, whose result would be identical for each. Components come
+        from the radio edge list (O(N + E)); each component's sightings from the pair lists.
         """
         self.regenerations += 1
-        self.organising = sensing.active & sensing.target_visible.any(axis=1)
-        obstacle_seen = sensing.obstacle_visible
+        count = self.robot_count
+        active = sensing.active
+        sights = sensing.target_pairs
+        self.organising = active & (np.bincount(sights[:, 0], minlength=count) > 0)
+        obstacle_sights = sensing.obstacle_pairs
         if not self.settings.obstacles_in_upper_layer:
-            obstacle_seen = np.zeros_like(obstacle_seen)
-        links = sensing.radio_links & sensing.active[:, None] & sensing.active[None, :]
-        _, component = connected_components(csr_matrix(links), directed=False)
-        component = np.where(sensing.active, component, -1)
-        for label in np.unique(component[self.organising]):
-            members = component == label
-            targets_known = sensing.target_visible[members].any(axis=0)
-            obstacles_known = obstacle_seen[members].any(axis=0)
+            obstacle_sights = obstacle_sights[:0]
+        component = radio_components(sensing.radio_pairs, active)
+        labels = np.unique(component[self.organising])
+        if len(labels) == 0:
+            self._forget_unheld()
+            return
+        members_of = _groups(component, labels)
+        targets_of = _groups_of_pairs(component, sights, labels, active)
+        obstacles_of = _groups_of_pairs(component, obstacle_sights, labels, active)
+        self._assigned_counts = _counts(self.assigned_pattern)
+        for members, targets_known, obstacles_known in zip(
+            members_of, targets_of, obstacles_of, strict=True
+        ):
             index = self._pattern_index(
                 sensing.target_positions[targets_known],
                 sensing.obstacle_positions[obstacles_known],
-                int(members.sum()),
-                np.flatnonzero(targets_known),
+                len(members),
+                targets_known,
             )
-            organisers = members & self.organising
+            organisers = members[self.organising[members]]
             self.pattern_of[organisers] = index
-            self._assign(np.flatnonzero(members), index, sensing.positions)
+            self._assign(members, index, sensing.positions)
             self.rank[organisers] = (
-                self.regenerations * 1000.0 + targets_known.sum() + obstacles_known.sum()
+                self.regenerations * 1000.0 + len(targets_known) + len(obstacles_known)
             )
         self._forget_unheld()
 
@@ -155,21 +220,29 @@ class SwarmController:
             del self.patterns[index]
             del self.pattern_targets[index]
         self._cache = {key: index for key, index in self._cache.items() if index in live}
+        self._slot_table = _slot_table(self.patterns)
 
     def _assign(self, members: NDArray[np.int64], index: int, positions: NDArray) -> None:
         """The organisers know every member's position from the component's messages; they
         give each member a slot, minimising the total squared distance (Hungarian method).
-        The assignment stands while the pattern and the group stay the same."""
+        The assignment stands while the pattern and the group stay the same. Groups larger
+        than ``assignment_limit`` get none (their robots take their nearest slot, Eq. 20):
+        the solve is O(n^3)."""
         slots = self.patterns[index].slots
+        counts = self._assigned_counts
         unchanged = np.all(self.assigned_pattern[members] == index) and (
-            np.count_nonzero(self.assigned_pattern == index) == len(members)
+            counts.get(index, 0) == len(members)
         )
-        if len(slots) == 0 or unchanged:
+        if len(slots) == 0 or unchanged or len(members) > self.settings.assignment_limit:
             return
-        costs = np.sum((positions[members, None, :] - slots[None]) ** 2, axis=2)
-        rows, columns = linear_sum_assignment(costs)
-        self.assigned_pattern[members[rows]] = index
-        self.assigned_slot[members[rows]] = columns
+        rows, columns = assign_slots(positions[members], slots)
+        chosen = members[rows]
+        previous, numbers = np.unique(self.assigned_pattern[chosen], return_counts=True)
+        for held, number in zip(previous.tolist(), numbers.tolist(), strict=True):
+            counts[held] = counts.get(held, 0) - number
+        counts[index] = counts.get(index, 0) + len(chosen)
+        self.assigned_pattern[chosen] = index
+        self.assigned_slot[chosen] = columns
 
     def _pattern_index(
         self, targets: NDArray, obstacles: NDArray, swarm_size: int, target_ids: NDArray
@@ -236,57 +309,145 @@ class SwarmController:
 
     def _relay_patterns(self, sensing: Sensing) -> None:
         """One hop: each robot takes the best-ranked pattern among itself and its neighbours
-        (the message carries the slots and the organisers' slot assignment)."""
+        (the message carries the slots and the organisers' slot assignment); among equally
+        ranked neighbours, the lowest-numbered. A segment maximum over the radio edges."""
         working = self.rank[sensing.active]
         if len(working) == 0 or np.all(working == working[0]):
             return
-        heard = sensing.radio_links | np.eye(self.robot_count, dtype=bool)
-        offered = np.where(heard, self.rank[None, :], -np.inf)
-        best = np.argmax(offered, axis=1)
-        better = (offered[np.arange(self.robot_count), best] > self.rank) & sensing.active
-        self.pattern_of[better] = self.pattern_of[best[better]]
-        self.rank[better] = self.rank[best[better]]
+        receivers, senders = sensing.radio_pairs.T
+        offered = self.rank[senders]
+        best = np.full(self.robot_count, -np.inf)
+        np.maximum.at(best, receivers, offered)
+        top = np.flatnonzero(offered == best[receivers])
+        robots, first = np.unique(receivers[top], return_index=True)
+        source = senders[top[first]]
+        better = (best[robots] > self.rank[robots]) & sensing.active[robots]
+        robots, source = robots[better], source[better]
+        self.pattern_of[robots] = self.pattern_of[source]
+        self.rank[robots] = self.rank[source]
 
     def _assign_slots(self, sensing: Sensing) -> None:
         """Each robot steers to the slot its pattern's message assigns it; a robot the message
         has no slot for (or every robot, under ``slot_rule = "nearest"``) takes its nearest
-        slot (Eq. 20)."""
+        slot (Eq. 20). One gather from every held pattern's slots, laid end to end."""
         self.steering_to[:] = np.nan
         holding = (self.pattern_of >= 0) & sensing.active
         assigned = holding & (self.assigned_pattern == self.pattern_of)
         if self.settings.slot_rule != "assignment":
             assigned[:] = False
-        for index in np.unique(self.pattern_of[holding]):
-            slots = self.patterns[index].slots
-            if len(slots) == 0:
+        ids, starts, counts, slots = self._slot_table
+        row = np.searchsorted(ids, self.pattern_of)
+        row = np.minimum(row, len(ids) - 1) if len(ids) else row
+        given = assigned & (counts[row] > 0) if len(ids) else assigned
+        self.steering_to[given] = slots[starts[row[given]] + self.assigned_slot[given]]
+        left = holding & ~assigned
+        for index in np.unique(self.pattern_of[left]):
+            pattern_slots = self.patterns[index].slots
+            if len(pattern_slots) == 0:
                 continue
-            group = holding & (self.pattern_of == index)
-            given = group & assigned
-            self.steering_to[given] = slots[self.assigned_slot[given]]
-            left = group & ~assigned
-            if left.any():
-                self.steering_to[left] = slots[nearest_slots(sensing.positions[left], slots)]
+            group = left & (self.pattern_of == index)
+            self.steering_to[group] = pattern_slots[
+                nearest_slots(sensing.positions[group], pattern_slots)
+            ]
         self._follow_organisers(sensing)
 
     def _follow_organisers(self, sensing: Sensing) -> None:
-        """Robots without a pattern head for the organising robots they hear, if any."""
+        """Robots without a pattern head for the mean position of the organising robots they
+        hear, if any (sums over the radio edges)."""
         if np.all(self.pattern_of[sensing.active] >= 0):
             return
-        leaders = sensing.radio_links & self.organising[None, :]
-        heard = leaders.sum(axis=1)
+        receivers, senders = sensing.radio_pairs.T
+        leading = self.organising[senders]
+        receivers, senders = receivers[leading], senders[leading]
+        count = self.robot_count
+        heard = np.bincount(receivers, minlength=count)
         lost = sensing.active & (self.pattern_of < 0) & (heard > 0)
-        self.steering_to[lost] = (leaders[lost] @ sensing.positions) / heard[lost, None]
+        if not lost.any():
+            return
+        sums = np.column_stack(
+            [
+                np.bincount(receivers, weights=sensing.positions[senders, axis], minlength=count)
+                for axis in (0, 1)
+            ]
+        )
+        self.steering_to[lost] = sums[lost] / heard[lost, None]
 
     def _diffusion(self, sensing: Sensing) -> NDArray:
-        """D of Eqs. 15-16 over robots and obstacles within r_n (obstacles by their surface)."""
+        """D of Eqs. 15-16 over robots and obstacles within r_n (obstacles by their surface):
+        robots heard by radio, stopped robots, and sensed obstacles. O(pairs)."""
         reach = self.settings.neighbourhood_radius
-        positions = sensing.positions
-        robot_gaps = sensing.robot_distances
-        talking = sensing.radio_links & (robot_gaps < reach)
-        stopped = (~sensing.active)[None, :] & (robot_gaps < reach)
-        np.fill_diagonal(stopped, False)
-        obstacle_gaps = sensing.obstacle_distances - sensing.obstacle_radii[None]
-        near_obstacle = sensing.obstacle_visible & (obstacle_gaps < reach)
-        sources = np.vstack([positions, sensing.obstacle_positions])
-        mask = np.hstack([talking | stopped, near_obstacle])
-        return diffusion(positions, sources, mask)
+        count = self.robot_count
+        near = sensing.neighbour_pairs[sensing.neighbour_distances < reach]
+        heard = _contains(sensing.radio_pairs, near, count)
+        robot_pairs = near[heard | ~sensing.active[near[:, 1]]]
+        gaps = sensing.obstacle_distances - sensing.obstacle_radii[sensing.obstacle_pairs[:, 1]]
+        obstacle_pairs = sensing.obstacle_pairs[gaps < reach]
+        receivers = np.concatenate([robot_pairs[:, 0], obstacle_pairs[:, 0]])
+        sources = np.concatenate(
+            [
+                sensing.positions[robot_pairs[:, 1]],
+                sensing.obstacle_positions[obstacle_pairs[:, 1]],
+            ]
+        )
+        order = np.argsort(receivers, kind="stable")
+        return diffusion(sensing.positions, receivers[order], sources[order])
+
+
+def radio_components(radio_pairs: NDArray[np.int64], active: NDArray[np.bool_]) -> NDArray:
+    """Connected component of every robot in the radio graph (O(N + E)); -1 when stopped."""
+    count = len(active)
+    graph = csr_matrix(
+        (np.ones(len(radio_pairs), dtype=bool), (radio_pairs[:, 0], radio_pairs[:, 1])),
+        shape=(count, count),
+    )
+    _, component = connected_components(graph, directed=False)
+    return np.where(active, component, -1)
+
+
+def assign_slots(positions: NDArray, slots: NDArray) -> tuple[NDArray, NDArray]:
+    """Slot of each robot minimising the total squared distance (Hungarian method, O(n^3)):
+    robot rows and slot columns, as ``scipy.optimize.linear_sum_assignment`` gives them.
+    The one central solve of the controller; callers bound its size."""
+    costs = np.sum((positions[:, None, :] - slots[None]) ** 2, axis=2)
+    return linear_sum_assignment(costs)
+
+
+def _groups(component: NDArray, labels: NDArray) -> list[NDArray[np.int64]]:
+    """The robots of each labelled component, in index order (one stable sort)."""
+    order = np.argsort(component, kind="stable")
+    bounds = np.searchsorted(component[order], np.concatenate([labels, labels + 1]))
+    return [order[a:b] for a, b in zip(bounds[: len(labels)], bounds[len(labels) :], strict=True)]
+
+
+def _groups_of_pairs(
+    component: NDArray, pairs: NDArray[np.int64], labels: NDArray, active: NDArray[np.bool_]
+) -> list[NDArray[np.int64]]:
+    """The sorted distinct second members of ``pairs`` whose robot is in each component."""
+    working = pairs[active[pairs[:, 0]]]
+    keyed = np.unique(np.column_stack([component[working[:, 0]], working[:, 1]]), axis=0)
+    bounds = np.searchsorted(keyed[:, 0], np.concatenate([labels, labels + 1]))
+    return [
+        keyed[a:b, 1] for a, b in zip(bounds[: len(labels)], bounds[len(labels) :], strict=True)
+    ]
+
+
+def _counts(assigned: NDArray[np.int64]) -> dict[int, int]:
+    held, counts = np.unique(assigned[assigned >= 0], return_counts=True)
+    return dict(zip(held.tolist(), counts.tolist(), strict=True))
+
+
+def _slot_table(patterns: dict[int, PatternField]):
+    """Every held pattern's slots laid end to end: ids (sorted), starts, counts, slots."""
+    ids = np.array(sorted(patterns), dtype=np.int64)
+    counts = np.array([len(patterns[i].slots) for i in ids], dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    slots = np.vstack([patterns[i].slots.reshape(-1, 2) for i in ids]) if len(ids) else None
+    return ids, starts, counts, slots if slots is not None else np.zeros((0, 2))
+
+
+def _contains(sorted_pairs: NDArray[np.int64], pairs: NDArray[np.int64], count: int) -> NDArray:
+    """Which of ``pairs`` occur in ``sorted_pairs`` (sorted by first, then second column)."""
+    keys = sorted_pairs[:, 0] * count + sorted_pairs[:, 1]
+    wanted = pairs[:, 0] * count + pairs[:, 1]
+    at = np.minimum(np.searchsorted(keys, wanted), max(len(keys) - 1, 0))
+    return (keys[at] == wanted) if len(keys) else np.zeros(len(pairs), dtype=bool)

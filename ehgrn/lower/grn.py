@@ -35,21 +35,18 @@ def sigmoid_shape(z: NDArray, alpha: float) -> NDArray:
     return -np.tanh(0.5 * alpha * z)
 
 
-def diffusion(
-    positions: NDArray, neighbour_positions: NDArray, neighbour_mask: NDArray[np.bool_]
-) -> NDArray:
+def diffusion(positions: NDArray, receivers: NDArray[np.int64], sources: NDArray) -> NDArray:
     """Eqs. 15-16: the sum of unit vectors pointing away from each neighbour within r_n.
 
-    ``positions`` (N, 2); ``neighbour_positions`` (K, 2) are the robots and obstacles that can
-    be neighbours; ``neighbour_mask`` (N, K) says which are within r_n of each robot. Only
-    the pairs in the mask are computed.
+    ``positions`` (N, 2) m; one entry per (robot, neighbour) pair: ``receivers`` (E,) the
+    robot, ``sources`` (E, 2) m the neighbour's position (a robot or an obstacle). O(E);
+    each robot's terms are summed in the order its pairs come.
     """
-    robots, neighbours = np.nonzero(neighbour_mask)
-    offsets = positions[robots] - neighbour_positions[neighbours]
+    offsets = positions[receivers] - sources
     distances = np.hypot(offsets[:, 0], offsets[:, 1])
     apart = distances > 1e-9
     pushed = np.zeros_like(positions, dtype=float)
-    np.add.at(pushed, robots[apart], offsets[apart] / distances[apart, None])
+    np.add.at(pushed, receivers[apart], offsets[apart] / distances[apart, None])
     return pushed
 
 

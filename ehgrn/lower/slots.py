@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-
-from ehgrn.geometry import pairwise_distances
+from scipy.spatial import cKDTree
 
 
 def nearest_slots(positions: NDArray, slots: NDArray) -> NDArray[np.int64]:
-    """Index of each robot's nearest slot; ``positions`` (N, 2), ``slots`` (S, 2) in m."""
-    distances = pairwise_distances(positions, slots)
-    return np.argmin(distances, axis=1)
+    """Index of each robot's nearest slot; ``positions`` (N, 2), ``slots`` (S, 2) in m.
+    A KD-tree over the slots: O((N + S) log S)."""
+    _, nearest = cKDTree(slots).query(positions)
+    return np.asarray(nearest, dtype=np.int64)

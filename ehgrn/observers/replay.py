@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from ehgrn.errors import InputError
 from ehgrn.observers.log_reader import RunLog, read_log
@@ -20,7 +19,7 @@ from ehgrn.sim.arena import build_arena
 class Replayer:
     def __init__(self, log: RunLog, size: tuple[int, int] = SNAPSHOT_SIZE) -> None:
         self.log = log
-        self.arena = build_arena(log.scene, log.start_poses)
+        self.arena = build_arena(log.scene, log.start_poses, visual=True)
         self.data = mujoco.MjData(self.arena.model)
         self.renderer = SnapshotRenderer(
             self.arena.model, framing_points(log.scene, log.start_poses), *size
@@ -35,11 +34,7 @@ class Replayer:
     def pose(self, overlay: Overlay) -> None:
         """Put robots, targets and obstacles where the log says they were."""
         arena, data = self.arena, self.data
-        adr = arena.robot_qpos
-        data.qpos[adr] = overlay.positions[:, 0]
-        data.qpos[adr + 1] = overlay.positions[:, 1]
-        data.qpos[adr + 3] = np.cos(overlay.headings / 2)
-        data.qpos[adr + 6] = np.sin(overlay.headings / 2)
+        arena.set_poses(data.qpos, overlay.positions, overlay.headings)
         if len(arena.target_mocap):
             data.mocap_pos[arena.target_mocap, :2] = overlay.target_positions
         if len(arena.obstacle_mocap):

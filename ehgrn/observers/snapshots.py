@@ -61,7 +61,7 @@ class SnapshotObserver:
     def start(self, simulation) -> None:
         self.simulation = simulation
         self.renderer = SnapshotRenderer(
-            simulation.model,
+            simulation.render_view()[0],
             framing_points(simulation.scene, simulation.start_poses),
             self.width,
             self.height,
@@ -75,7 +75,8 @@ class SnapshotObserver:
         while self.pending and sample.time >= self.pending[0] - 1e-6:
             requested = self.pending.pop(0)
             path = self.directory / snapshot_name(requested)
-            self.renderer.save(self.simulation.data, overlay_from_sample(sample, self.curves), path)
+            _, data = self.simulation.render_view()
+            self.renderer.save(data, overlay_from_sample(sample, self.curves), path)
             self.written.append(path)
 
     def finish(self, simulation) -> None:

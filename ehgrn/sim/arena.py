@@ -1,7 +1,11 @@
 """The MuJoCo world of a scene, assembled with ``mujoco.MjSpec``: a floor, a camera from above,
-N e-pucks attached with prefixes and free joints, and targets and obstacles as mocap bodies.
+N e-pucks attached with prefixes, and targets and obstacles as mocap bodies.
 
-Wheel limits follow from the scene's speed cap: a wheel rim never exceeds ``max_speed``.
+The robot base is the scene's ``[physics] base``: ``planar`` (slide x, y, z and a yaw hinge;
+the casters, which only carry pitch, are removed) or ``free`` (a free joint). The physics
+model leaves out every visual-only geom; ``build_arena(..., visual=True)`` builds the same
+world with them, for rendering (same joints, same qpos layout). Wheel limits follow from
+the scene's speed cap: a wheel rim never exceeds ``max_speed``.
 """
 
 from __future__ import annotations
@@ -26,13 +30,20 @@ TARGET_RADIUS = 0.15  # m, drawn only
 OBSTACLE_HEIGHT = 0.3  # m
 
 
+#: qpos and qvel entries of each robot's base joints, by base.
+BASE_QPOS = {"planar": 4, "free": 7}
+VISUAL_GROUP = 2  # geom group of the robot file's visual-only geoms
+CASTER_CLASS = "slider"  # the robot file's frictionless front and rear nubs
+
+
 @dataclass(frozen=True)
 class Arena:
     """The compiled world and the index arrays that read it without Python loops."""
 
     model: mujoco.MjModel
     spec: mujoco.MjSpec
-    robot_qpos: NDArray[np.int64]  # (N,) start of each robot's free joint in qpos
+    base: str  # "planar" or "free"
+    robot_qpos: NDArray[np.int64]  # (N,) start of each robot's base joints in qpos
     robot_qvel: NDArray[np.int64]  # (N,) start in qvel
     robot_shell_geoms: NDArray[np.int64]  # (N,) collision geom of each robot body
     left_actuators: NDArray[np.int64]
@@ -40,6 +51,35 @@ class Arena:
     target_mocap: NDArray[np.int64]
     obstacle_mocap: NDArray[np.int64]
     obstacle_geoms: NDArray[np.int64]
+    spawn_key: int  # keyframe holding the start poses (``mj_resetDataKeyframe``)
+
+    def poses(self, qpos: NDArray) -> tuple[NDArray, NDArray]:
+        """Planar positions (N, 2, m) and headings (N,, rad, in [-pi, pi)) from ``qpos``."""
+        if self.base == "planar":
+            pose = qpos[self.robot_qpos[:, None] + np.arange(4)]  # x, y, z, yaw
+            return pose[:, :2], (pose[:, 3] + np.pi) % (2 * np.pi) - np.pi
+        pose = qpos[self.robot_qpos[:, None] + np.arange(7)]  # x, y, z, qw, qx, qy, qz
+        w, x, y, z = pose[:, 3], pose[:, 4], pose[:, 5], pose[:, 6]
+        return pose[:, :2], np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+    def planar_velocities(self, qvel: NDArray) -> NDArray:
+        """World-frame planar velocities (N, 2, m/s) of the robots' base frames: the first
+        two base dofs in both bases (a free joint's linear velocity is in the world frame)."""
+        return qvel[self.robot_qvel[:, None] + np.arange(2)]
+
+    def set_poses(self, qpos: NDArray, positions: NDArray, headings: NDArray) -> None:
+        """Write planar poses into ``qpos`` (on the floor, upright)."""
+        start = self.robot_qpos
+        qpos[start] = positions[:, 0]
+        qpos[start + 1] = positions[:, 1]
+        qpos[start + 2] = 0.0
+        if self.base == "planar":
+            qpos[start + 3] = headings
+            return
+        qpos[start + 3] = np.cos(headings / 2)
+        qpos[start + 4] = 0.0
+        qpos[start + 5] = 0.0
+        qpos[start + 6] = np.sin(headings / 2)
 
 
 def spawn_poses(scene: Scene, rng: np.random.Generator, min_separation: float = 0.25) -> NDArray:
@@ -99,8 +139,32 @@ def _world(scene: Scene, extent: float) -> mujoco.MjSpec:
     return spec
 
 
-def build_arena(scene: Scene, poses: NDArray) -> Arena:
-    """Compile the scene's world with robots at ``poses`` (N, 3)."""
+def robot_spec(base: str, visual: bool, max_wheel_speed: float) -> mujoco.MjSpec:
+    """The e-puck of ``models/epuck.xml``, lean for physics (no visual geoms, no casters on a
+    planar base) or full for rendering (``visual``), with wheel limits set."""
+    robot = mujoco.MjSpec.from_file(str(ROBOT_FILE))
+    for actuator in robot.actuators:
+        actuator.ctrlrange = [-max_wheel_speed, max_wheel_speed]
+    for geom in list(robot.geoms):
+        caster = geom.classname.name == CASTER_CLASS
+        if (geom.group == VISUAL_GROUP and not visual) or (caster and base == "planar"):
+            robot.delete(geom)
+    return robot
+
+
+def _add_base(body: mujoco.MjsBody, name: str, base: str) -> None:
+    if base == "free":
+        body.add_freejoint(name=name)
+        return
+    for axis, suffix in (([1, 0, 0], "x"), ([0, 1, 0], "y"), ([0, 0, 1], "z")):
+        body.add_joint(name=f"{name}_{suffix}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+    body.add_joint(name=f"{name}_yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+
+
+def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
+    """Compile the scene's world with robots at ``poses`` (N, 3); ``visual`` keeps the robots'
+    visual geoms (for rendering; the physics never needs them)."""
+    base = scene.physics.base
     landmarks = np.vstack(
         [poses[:, :2], scene.target_positions(0.0), scene.obstacle_positions(0.0)]
     )
@@ -114,17 +178,12 @@ def build_arena(scene: Scene, poses: NDArray) -> Arena:
         fovy=45.0,
         mode=mujoco.mjtCamLight.mjCAMLIGHT_FIXED,
     )
-    robot = mujoco.MjSpec.from_file(str(ROBOT_FILE))
+    robot = robot_spec(base, visual, scene.max_speed / WHEEL_RADIUS)
     spec.copy_during_attach = True
-    max_wheel_speed = scene.max_speed / WHEEL_RADIUS
-    for actuator in robot.actuators:
-        actuator.ctrlrange = [-max_wheel_speed, max_wheel_speed]
-    for index, (x, y, heading) in enumerate(poses):
-        frame = spec.worldbody.add_frame(
-            pos=[x, y, 0.0], quat=[np.cos(heading / 2), 0.0, 0.0, np.sin(heading / 2)]
-        )
+    for index in range(len(poses)):
+        frame = spec.worldbody.add_frame()
         spec.attach(robot, prefix=f"robot{index}/", frame=frame)
-        spec.body(f"robot{index}/epuck").add_freejoint(name=f"robot{index}/root")
+        _add_base(spec.body(f"robot{index}/epuck"), f"robot{index}/root", base)
     for index, _ in enumerate(scene.targets):
         body = spec.worldbody.add_body(name=f"target{index}", mocap=True)
         body.add_geom(
@@ -147,20 +206,25 @@ def build_arena(scene: Scene, poses: NDArray) -> Arena:
             conaffinity=2,
             condim=1,
         )
+    robot_qpos_size = BASE_QPOS[base] + 2  # base joints, then the two wheels
+    spawn = np.zeros(len(poses) * robot_qpos_size)
+    spec.add_key(name="spawn", qpos=spawn)
     model = spec.compile()
     count = len(poses)
 
     def ids(kind: mujoco.mjtObj, names: list[str]) -> NDArray[np.int64]:
         return np.array([mujoco.mj_name2id(model, kind, name) for name in names], dtype=np.int64)
 
-    joints = ids(mujoco.mjtObj.mjOBJ_JOINT, [f"robot{i}/root" for i in range(count)])
+    first_joint = "root_x" if base == "planar" else "root"
+    joints = ids(mujoco.mjtObj.mjOBJ_JOINT, [f"robot{i}/{first_joint}" for i in range(count)])
     obstacle_bodies = ids(
         mujoco.mjtObj.mjOBJ_BODY, [f"obstacle{i}" for i in range(len(scene.obstacles))]
     )
     target_bodies = ids(mujoco.mjtObj.mjOBJ_BODY, [f"target{i}" for i in range(len(scene.targets))])
-    return Arena(
+    arena = Arena(
         model=model,
         spec=spec,
+        base=base,
         robot_qpos=model.jnt_qposadr[joints].astype(np.int64),
         robot_qvel=model.jnt_dofadr[joints].astype(np.int64),
         robot_shell_geoms=ids(mujoco.mjtObj.mjOBJ_GEOM, [f"robot{i}/shell" for i in range(count)]),
@@ -175,4 +239,9 @@ def build_arena(scene: Scene, poses: NDArray) -> Arena:
         obstacle_geoms=ids(
             mujoco.mjtObj.mjOBJ_GEOM, [f"obstacle{i}" for i in range(len(scene.obstacles))]
         ),
+        spawn_key=0,
     )
+    qpos = model.key_qpos[0]
+    arena.set_poses(qpos, np.asarray(poses)[:, :2], np.asarray(poses)[:, 2])
+    spec.keys[0].qpos = qpos.copy()
+    return arena

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from ehgrn.errors import SimulationError
 from ehgrn.geometry import pairwise_distances
-from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
+from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController, sense
 from ehgrn.lower.grn import LowerLayerOptions
 from ehgrn.samples import Sample
 from ehgrn.scene import Scene
@@ -100,19 +100,18 @@ class Simulation:
         )
         self.observers = list(observers)
         self.active = np.ones(scene.robot_count, dtype=bool)
-        self._pose_index = self.arena.robot_qpos[:, None] + np.arange(7)
-        self._velocity_index = self.arena.robot_qvel[:, None] + np.arange(2)
         self._static_mocap = all(
             len(t.times) == 1 for t in [*scene.targets, *(o.trajectory for o in scene.obstacles)]
         )
         self._failure_times = [(f.time, np.array(f.robots)) for f in scene.failures]
         self._shell_to_robot = np.full(self.model.ngeom, -1, dtype=np.int64)
         self._shell_to_robot[self.arena.robot_shell_geoms] = np.arange(scene.robot_count)
+        self._render: tuple[mujoco.MjModel, mujoco.MjData] | None = None
         self.reset()
 
     # State -------------------------------------------------------------------------------
     def reset(self) -> None:
-        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.arena.spawn_key)
         self.controller.reset(np.random.default_rng(self.scene.seed))
         self.active[:] = True
         self._move_mocap(0.0)
@@ -131,15 +130,29 @@ class Simulation:
         return float(self.data.time)
 
     def poses(self) -> tuple[NDArray, NDArray]:
-        """Planar positions (N, 2, m) and headings (N,, rad) read from the free joints."""
-        pose = self.data.qpos[self._pose_index]  # (N, 7): x, y, z, qw, qx, qy, qz
-        w, x, y, z = pose[:, 3], pose[:, 4], pose[:, 5], pose[:, 6]
-        headings = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        return pose[:, :2], headings
+        """Planar positions (N, 2, m) and headings (N,, rad) read from the base joints."""
+        return self.arena.poses(self.data.qpos)
 
     def planar_speeds(self) -> NDArray:
-        velocity = self.data.qvel[self._velocity_index]
+        velocity = self.arena.planar_velocities(self.data.qvel)
         return np.hypot(velocity[:, 0], velocity[:, 1])
+
+    def render_view(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """The full (visual) model of this world and its data, posed as the physics is now.
+
+        Rendering never reads the lean physics model: the visual model is built once from
+        the same spec path, and each call copies the joints and mocap poses into it.
+        """
+        if self._render is None:
+            arena = build_arena(self.scene, self.start_poses, visual=True)
+            self._render = (arena.model, mujoco.MjData(arena.model))
+        model, data = self._render
+        data.qpos[:] = self.data.qpos
+        data.mocap_pos[:] = self.data.mocap_pos
+        data.mocap_quat[:] = self.data.mocap_quat
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_camlight(model, data)
+        return model, data
 
     def _move_mocap(self, at: float) -> None:
         if self._static_mocap and at > 0:
@@ -150,29 +163,21 @@ class Simulation:
             self.data.mocap_pos[self.arena.obstacle_mocap, :2] = self.scene.obstacle_positions(at)
 
     def sense(self) -> Sensing:
-        """Fill the robots' sensor and radio arrays from the physics."""
-        scene, now = self.scene, self.time
+        """Fill the robots' sensor and radio edge lists from the physics (KD-trees)."""
+        scene = self.scene
         positions, headings = self.poses()
-        targets = scene.target_positions(now)
-        obstacles = scene.obstacle_positions(now)
-        to_targets = pairwise_distances(positions, targets)
-        to_obstacles = pairwise_distances(positions, obstacles)
-        gaps = pairwise_distances(positions, positions)
-        links = (gaps <= scene.comm_range) & self.active[:, None] & self.active[None, :]
-        np.fill_diagonal(links, False)
-        return Sensing(
-            time=now,
-            positions=positions,
-            headings=headings,
-            active=self.active.copy(),
-            target_positions=targets,
-            target_visible=to_targets <= scene.sensing_range,
-            obstacle_positions=obstacles,
-            obstacle_radii=scene.obstacle_radii,
-            obstacle_visible=to_obstacles - scene.obstacle_radii[None] <= scene.sensing_range,
-            radio_links=links,
-            robot_distances=gaps,
-            obstacle_distances=to_obstacles,
+        now = self.time
+        return sense(
+            now,
+            positions,
+            headings,
+            self.active.copy(),
+            scene.target_positions(now),
+            scene.obstacle_positions(now),
+            scene.obstacle_radii,
+            scene.sensing_range,
+            scene.comm_range,
+            scene.neighbourhood_radius,
         )
 
     # Loop --------------------------------------------------------------------------------
