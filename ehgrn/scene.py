@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from ehgrn.errors import InputError, check_nesting, read_input
 from ehgrn.upper.grid import check_grid
-from ehgrn.upper.options import PatternRequirement
+from ehgrn.upper.options import PatternRequirement, option
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,7 +104,7 @@ def whole_ratio(fast: float, slow: float) -> int | None:
 class Rates:
     """Loop rates (Hz): physics > control > upper layer, each a whole multiple of the next."""
 
-    physics: float = 200.0
+    physics: float = 100.0
     control: float = 20.0
     upper: float = 2.0
     log: float = 10.0
@@ -134,6 +134,19 @@ class View:
 
     center: tuple[float, float] | None = None  # m, the middle of the picture
     width: float | None = None  # m, the picture's horizontal extent
+#: Robot base joint models (docs/model.md, "Base and rate").
+BASES = ("planar", "free")
+
+
+@dataclass(frozen=True)
+class Physics:
+    """How the robots are modelled in MuJoCo (``[physics]``; evidence in models/README.md)."""
+
+    base: str = option(
+        "planar",
+        'robot base joints: "planar" (slide x, y, z and a yaw hinge, no casters) or "free" '
+        "(a free joint on two wheels and two frictionless casters)",
+    )
 
 
 #: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
@@ -164,6 +177,7 @@ class Scene:
     profile: str = "paper"
     slot_rule: str = "claims"  # "claims" (decentralised), "assignment" (central), "nearest"
     evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
+    physics: Physics = field(default_factory=Physics)
     source: str = "<scene>"
     text: str = ""
     view: View = field(default_factory=View)
@@ -405,6 +419,12 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     rates_table.finish()
     _check_rates(rates, source)
 
+    physics_table = _Fields(root.raw("physics", {}), source, "physics")
+    physics = Physics(base=physics_table.string("base", Physics().base))
+    if physics.base not in BASES:
+        raise physics_table.fail("base", f"must be one of {', '.join(BASES)}, got {physics.base!r}")
+    physics_table.finish()
+
     failures = []
     for index, table in enumerate(_table_list(root, "failures", 0)):
         fields = _Fields(table, source, f"failures[{index}]")
@@ -447,6 +467,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         profile=profile_name,
         slot_rule=slot_rule,
         evade=tuple(evade) if any(e is not None for e in evade) else (),
+        physics=physics,
         source=source,
         text=text,
         view=view,
@@ -487,6 +508,8 @@ def _evade(fields: _Fields, source: str, name: str) -> Evade | None:
     )
     table.finish()
     return evade
+
+
 def _view(fields: _Fields) -> View:
     """``[view] center = [x, y], width = w`` (m): both or neither."""
     if not (fields.has("center") or fields.has("width")):
