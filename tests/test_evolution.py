@@ -45,6 +45,7 @@ def test_every_evaluated_genome_is_decoded_within_bounds(monkeypatch):
     assert np.all(evaluated >= LOWER_BOUNDS - 1e-12) and np.all(evaluated <= UPPER_BOUNDS + 1e-12)
 
 
+@pytest.mark.slow  # three evolution runs
 def test_same_seed_reproduces_and_another_seed_differs():
     first, second = evolve(SMALL), evolve(SMALL)
     other = evolve(EvolutionOptions(**{**SMALL.__dict__, "seed": 6}))
@@ -53,12 +54,14 @@ def test_same_seed_reproduces_and_another_seed_differs():
     assert not np.array_equal(first.best_vector, other.best_vector)
 
 
+@pytest.mark.slow  # two evolution runs, one on a process pool
 def test_two_workers_give_the_same_result_as_one():
     one = evolve(SMALL)
     two = evolve(EvolutionOptions(**{**SMALL.__dict__, "workers": 2}))
     assert np.array_equal(one.best_vector, two.best_vector)
 
 
+@pytest.mark.slow  # three evolution runs
 def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
     checkpoint = tmp_path / "run.checkpoint"
     whole = evolve(SMALL)
@@ -113,6 +116,7 @@ def test_result_record_names_the_versions_and_settings():
     assert len(record["training_set"]) == len(TRAINING_SET)
 
 
+@pytest.mark.slow  # CLI subprocesses
 @pytest.mark.parametrize(
     ("content", "field"),
     [("{broken", "params"), ('{"genome": {"format_version": 1, "theta": [9.0]}}', "theta")],
@@ -134,6 +138,7 @@ def test_bad_parameter_file_in_a_scene_exits_2(tmp_path, content, field):
     assert len(process.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow  # a CLI subprocess
 def test_out_of_bounds_theta_is_refused(tmp_path):
     data = {"genome": preset("paper").to_dict()}
     data["genome"]["theta"][7] = 2.5

@@ -59,3 +59,15 @@ def test_no_candidate_point_scores_three_worse_than_any_field_with_candidates():
     assert NO_CANDIDATE_FITNESS == 3.0
     worst = fitness([[0.0, 0.0]], [[0.0, 0.0]], [[0.0, 0.0]], REQUIREMENT)
     assert 1.8 < worst < 3.0
+
+
+def test_masks_of_any_leading_shape_score_each_member_on_its_own():
+    """One mask (C,) gives one fitness; a (2, 2, C) stack gives a (2, 2) grid of them."""
+    target_term, obstacle_term = point_costs(POINTS, TARGETS, OBSTACLES, REQUIREMENT)
+    assert fitness_of_masks(np.array([True, True]), target_term, obstacle_term) == pytest.approx(
+        0.6371688, abs=1e-6
+    )
+    stack = np.array([[[True, False], [False, True]], [[False, False], [True, True]]])
+    scores = fitness_of_masks(stack, target_term, obstacle_term)
+    assert scores.shape == (2, 2) and scores[1, 0] == 3.0
+    assert scores[0, 0] == pytest.approx(target_term[0] + obstacle_term[0])

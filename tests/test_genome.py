@@ -13,6 +13,7 @@ from ehgrn.upper.genome import (
     genome_from_vector,
     load_genome,
     preset,
+    resolve_genome,
     save_genome,
 )
 
@@ -102,3 +103,68 @@ def test_unreadable_parameter_file_is_an_input_error(tmp_path):
     path.write_text("{not json")
     with pytest.raises(InputError, match="not valid JSON"):
         load_genome(path)
+
+
+def test_parameter_files_name_their_regulations_and_logics_in_lower_case(tmp_path):
+    genome = Genome(np.linspace(0, 1, 13), np.arange(9) % 2, np.array([0, 1, 2, 0]))
+    data = genome.to_dict()
+    assert data["regulation"][:2] == ["positive", "negative"]
+    assert data["logic"] == ["and", "or", "xor", "and"]
+
+
+def test_the_continuous_encoding_lies_within_the_bounds_and_refuses_xor():
+    """to_vector is CMA-ES's starting point: inside the bounds, and decoded back unchanged;
+    XOR has no continuous code (the paper evolves AND/OR only)."""
+    genome = Genome(np.linspace(0, 1, 13), np.arange(9) % 2, np.array([0, 1, 1, 0]))
+    vector = genome.to_vector()
+    assert np.all(vector >= LOWER_BOUNDS) and np.all(vector <= UPPER_BOUNDS)
+    assert vector[13:15].tolist() == [0.25, 0.75] and vector[22:].tolist() == [0.25, 0.75, 0.75, 0.25]
+    with pytest.raises(ValueError, match="XOR"):
+        Genome(np.zeros(13), np.zeros(9), np.array([0, 2, 0, 0])).to_vector()
+
+
+def test_decoding_gives_float_thresholds_and_integer_genes_with_one_half_included():
+    vector = [0] * 13 + [0, 1] * 4 + [1] + [1, 0, 0, 0]
+    vector[24] = 0.5
+    theta, regulation, logic = decode(vector)
+    assert theta.dtype == np.float64 and regulation.dtype == logic.dtype == np.int64
+    assert logic.tolist() == [1, 0, 1, 0]
+    assert decode(np.array(vector))[0].dtype == np.float64
+
+
+def test_missing_and_malformed_parameter_files_name_the_file_and_the_params_field(tmp_path):
+    missing = tmp_path / "nowhere.json"
+    with pytest.raises(InputError) as caught:
+        load_genome(missing)
+    assert caught.value.field == "params" and str(caught.value).startswith(f"{missing}: ")
+    broken = tmp_path / "broken.json"
+    broken.write_text("{not json")
+    with pytest.raises(InputError) as caught:
+        load_genome(broken)
+    assert caught.value.field == "params" and str(caught.value).startswith(f"{broken}: ")
+
+
+def test_a_preset_or_a_file_resolves_and_anything_else_is_refused(tmp_path):
+    assert np.array_equal(resolve_genome("paper").theta, preset("paper").theta)
+    path = tmp_path / "mine.json"
+    save_genome(preset("paper"), path)
+    assert np.array_equal(resolve_genome(str(path)).theta, preset("paper").theta)
+    with pytest.raises(InputError) as caught:
+        resolve_genome("nope", "scene.toml", "pattern.params")
+    assert caught.value.field == "pattern.params" and "neither a preset" in caught.value.problem
+    assert str(caught.value).startswith("scene.toml: ")
+    with pytest.raises(KeyError):
+        preset("nope")
+
+
+def test_options_carry_their_default_and_description():
+    import dataclasses
+
+    from ehgrn.upper.options import describe, option
+
+    @dataclasses.dataclass(frozen=True)
+    class Settings:
+        length: float = option(1.5, "a length (m)")
+
+    assert Settings().length == 1.5
+    assert describe(Settings) == {"length": "a length (m)"}

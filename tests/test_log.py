@@ -260,6 +260,7 @@ def test_metadata_makes_the_log_self_describing(logged_run):
     assert attachments[0].data.decode() == SHORT_SCENE
 
 
+@pytest.mark.slow  # Node and the published schemas
 def test_every_message_validates_against_the_published_foxglove_schema(logged_run, node_readers):
     folder, _ = logged_run
     printed = subprocess.run(
@@ -274,6 +275,7 @@ def test_every_message_validates_against_the_published_foxglove_schema(logged_ru
     assert checked == 3 * 41 - 41 + 8
 
 
+@pytest.mark.slow  # Node
 def test_an_independent_reader_reads_the_file_with_crc_checks(logged_run, node_readers):
     folder, _ = logged_run
     printed = subprocess.run(
@@ -386,6 +388,7 @@ def test_node_is_available_for_the_independent_reader():
     assert shutil.which("node") and os.access(shutil.which("node"), os.X_OK)
 
 
+@pytest.mark.slow  # renders and encodes 41 frames
 def test_replay_writes_a_video_of_every_logged_state(logged_run, tmp_path):
     import imageio.v3 as iio
 

@@ -110,3 +110,45 @@ def test_gaps_count_only_robots_within_the_radius_of_each_target():
     targets = np.array([[0.0, 0.0], [20.0, 0.0]])
     positions = np.array([[8.0, 0.0], [-8.0, 0.0], [0.0, 8.001], [20.0, 3.0], [20.0, -3.0]])
     assert largest_gaps(positions, targets, 8.0).tolist() == pytest.approx([180.0, 180.0])
+
+
+def _with_obstacle(sample, obstacle):
+    import dataclasses
+
+    return dataclasses.replace(sample, obstacle_positions=np.array([obstacle], float))
+
+
+def test_intrusion_is_the_fraction_of_robots_inside_d_obs_min_of_an_obstacle():
+    positions = np.array([[0.0, 0.0], [3.9, 0.0], [4.0, 0.0], [9.0, 0.0]])
+    sample = _with_obstacle(_sample(0.0, positions), [0.0, 0.0])
+    from ehgrn.metrics import intrusion
+
+    assert intrusion(sample, 4.0) == 0.5  # 0 and 3.9 m are inside; exactly 4 m is not
+    assert intrusion(_sample(0.0, positions), 4.0) == 0.0
+
+
+def test_window_metrics_cover_only_the_samples_in_the_window():
+    from ehgrn.metrics import window_metrics
+
+    ring = _ring(4, 3.0)
+    strayed = ring.copy()
+    strayed[0] += [0.0, 0.8]  # robot 0 is 0.8 m off its slot at t = 2 only
+    samples = [
+        _with_obstacle(_sample(0.0, ring + 5.0, slots=ring, clearance=0.1), [20.0, 0.0]),
+        _with_obstacle(_sample(1.0, ring, clearance=2.0), [0.0, 3.5]),
+        _with_obstacle(_sample(2.0, strayed, slots=ring, clearance=1.2), [0.0, 3.5]),
+        _with_obstacle(_sample(3.0, ring, clearance=1.5), [20.0, 0.0]),
+    ]
+    window = window_metrics(samples, 1.0, 3.0, 2.0, 4.0, 2.0)
+    assert window["start"] == 1.0 and window["end"] == 3.0
+    assert window["min_obstacle_clearance"] == 1.2
+    assert window["tracking_error_mean"] == pytest.approx(0.2 / 3)
+    assert window["tracking_error_max"] == pytest.approx(0.2)
+    assert window["robots_strayed"] == 1
+    assert window["max_gap_deg"] == pytest.approx(90.0 + np.degrees(np.arctan2(0.8, 3.0)))
+    # at t = 1 and 2 the robot at (0, 3) is 0.5 m from the obstacle: 1/4 inside 2 m
+    assert window["obstacle_intrusion"] == pytest.approx((0.25 + 0.25 + 0.0) / 3)
+    inside = np.mean([entrapped_fraction(strayed, np.zeros((1, 2)), 2, 4), 1.0, 1.0])
+    assert window["entrapment_ratio"] == pytest.approx(inside)
+    with pytest.raises(ValueError, match="no samples"):
+        window_metrics(samples, 5.0, 6.0, 2.0, 4.0, 2.0)

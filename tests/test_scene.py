@@ -175,3 +175,19 @@ def test_the_last_robot_index_is_a_valid_failure_and_positions_alone_are_accepte
     )
     assert placed.spawn_center is None and placed.positions[3].tolist() == [3.0, 0.0, 0.0]
     assert parse_scene(MINIMAL_SCENE.replace("count = 4", "count = 1")).robot_count == 1
+
+
+def test_load_scene_names_the_file_in_every_error(tmp_path):
+    missing = tmp_path / "nowhere.toml"
+    with pytest.raises(InputError) as caught:
+        load_scene(missing)
+    assert caught.value.field == "scene" and str(caught.value).startswith(f"{missing}: ")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(MINIMAL_SCENE.replace("count = 4", "count = 0"))
+    with pytest.raises(InputError) as caught:
+        load_scene(bad)
+    assert str(caught.value).startswith(f"{bad}: swarm.count: ")
+    good = tmp_path / "good.toml"
+    good.write_text(MINIMAL_SCENE)
+    scene = load_scene(good)
+    assert scene.source == str(good) and scene.text == MINIMAL_SCENE
