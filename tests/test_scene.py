@@ -191,3 +191,28 @@ def test_load_scene_names_the_file_in_every_error(tmp_path):
     good.write_text(MINIMAL_SCENE)
     scene = load_scene(good)
     assert scene.source == str(good) and scene.text == MINIMAL_SCENE
+
+
+def test_loop_rates_divide_into_whole_steps_or_are_refused():
+    from ehgrn.scene import Rates, whole_ratio
+
+    rates = Rates()
+    assert rates.steps("control", "physics") == 10 and rates.steps("upper", "control") == 10
+    assert rates.steps("log", "physics") == 20
+    assert Rates(physics=300.0, control=30.0).steps("control", "physics") == 10
+    with pytest.raises(ValueError, match="control rate 30 Hz does not divide physics rate 200 Hz"):
+        Rates(control=30.0).steps("control", "physics")
+    assert whole_ratio(200.0, 20.0) == 10 and whole_ratio(20.0, 20.0) == 1
+    assert whole_ratio(200.0, 30.0) is None and whole_ratio(20.0, 200.0) is None
+
+
+def test_obstacles_move_along_their_paths_and_static_ones_stay():
+    scene = parse_scene(
+        MINIMAL_SCENE
+        + "[[obstacles]]\nradius = 0.3\npath = [[0.0, 0.0, 4.0], [4.0, 8.0, 4.0]]\n"
+        + "[[obstacles]]\nposition = [-2.0, 1.0]\n"
+    )
+    assert scene.obstacle_positions(1.0).tolist() == [[2.0, 4.0], [-2.0, 1.0]]
+    assert scene.obstacle_positions(9.0).tolist() == [[8.0, 4.0], [-2.0, 1.0]]
+    assert scene.obstacle_radii.tolist() == [0.3, 0.5]
+    assert parse_scene(MINIMAL_SCENE).obstacle_positions(0.0).shape == (0, 2)
