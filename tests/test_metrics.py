@@ -138,6 +138,7 @@ def test_window_metrics_cover_only_the_samples_in_the_window():
         _with_obstacle(_sample(1.0, ring, clearance=2.0), [0.0, 3.5]),
         _with_obstacle(_sample(2.0, strayed, slots=ring, clearance=1.2), [0.0, 3.5]),
         _with_obstacle(_sample(3.0, ring, clearance=1.5), [20.0, 0.0]),
+        _with_obstacle(_sample(3.5, ring + 5.0, slots=ring, clearance=0.05), [20.0, 0.0]),
     ]
     window = window_metrics(samples, 1.0, 3.0, 2.0, 4.0, 2.0)
     assert window["start"] == 1.0 and window["end"] == 3.0
@@ -152,3 +153,19 @@ def test_window_metrics_cover_only_the_samples_in_the_window():
     assert window["entrapment_ratio"] == pytest.approx(inside)
     with pytest.raises(ValueError, match="no samples"):
         window_metrics(samples, 5.0, 6.0, 2.0, 4.0, 2.0)
+
+
+def test_window_metrics_count_strays_strictly_beyond_half_a_metre_and_skip_slotless_robots():
+    """Robot 0 is exactly 0.5 m off (not more: not strayed), robot 1 has no slot (not
+    strayed), robot 2 is 0.6 m off; no clearance was measured, so none is reported."""
+    from ehgrn.metrics import window_metrics
+
+    ring = _ring(3, 3.0)
+    slots = ring.copy()
+    slots[0] += [0.5, 0.0]
+    slots[1] = np.nan
+    slots[2] += [0.0, 0.6]
+    window = window_metrics([_sample(0.0, ring, slots=slots)], 0.0, 0.0, 2.0, 4.0, 4.0)
+    assert window["robots_strayed"] == 1
+    assert window["min_obstacle_clearance"] is None
+    assert window["tracking_error_mean"] == pytest.approx(0.55)
