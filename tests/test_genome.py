@@ -120,7 +120,7 @@ def test_the_continuous_encoding_lies_within_the_bounds_and_refuses_xor():
     assert np.all(vector >= LOWER_BOUNDS) and np.all(vector <= UPPER_BOUNDS)
     assert vector[13:15].tolist() == [0.25, 0.75]
     assert vector[22:].tolist() == [0.25, 0.75, 0.75, 0.25]
-    with pytest.raises(ValueError, match="XOR"):
+    with pytest.raises(ValueError, match="^XOR gates have no place"):
         Genome(np.zeros(13), np.zeros(9), np.array([0, 2, 0, 0])).to_vector()
 
 

@@ -78,7 +78,7 @@ def test_never_converging_gives_null_and_no_obstacles_gives_null_clearance():
 
 
 def test_no_samples_is_an_error():
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="^no samples to compute metrics from$"):
         compute_metrics([], "s", 1.0, 2.0, 4.0, has_obstacles=False)
 
 
@@ -169,3 +169,28 @@ def test_window_metrics_count_strays_strictly_beyond_half_a_metre_and_skip_slotl
     assert window["robots_strayed"] == 1
     assert window["min_obstacle_clearance"] is None
     assert window["tracking_error_mean"] == pytest.approx(0.55)
+
+
+def test_the_final_window_starts_at_three_quarters_of_the_duration_inclusive():
+    """Duration 8 s: samples at 5.5 s are outside the window, 6.0 s (exactly 75 %) inside.
+    In band (3 m) at 6 and 8 s, out (10 m) at 0 and 5.5 s: entrapment 1.0 over the window."""
+    ring, far = _ring(4, 3.0), _ring(4, 10.0)
+    samples = [_sample(0.0, far), _sample(5.5, far), _sample(6.0, ring), _sample(8.0, ring)]
+    metrics = compute_metrics(samples, "window", 8.0, 2.0, 4.0, has_obstacles=False)
+    assert metrics["entrapment_ratio"] == 1.0
+    assert metrics["time_in_band"] == 0.5
+    assert metrics["scene"] == "window" and metrics["duration"] == 8.0
+
+
+def test_gaps_look_at_robots_within_twice_d_max_and_convergence_needs_less_than_half_a_metre():
+    """d_max = 4: robots 10 m away (inside 3 d_max, outside 2 d_max) do not close the gap; a
+    tracking error of exactly 0.5 m is not converged."""
+    near = _ring(4, 3.0)
+    around = np.vstack([near[:1], _ring(8, 10.0)])
+    slots = around.copy()
+    slots[:, 0] += 0.5
+    metrics = compute_metrics(
+        [_sample(0.0, around, slots=slots)], "s", 1.0, 2.0, 4.0, has_obstacles=False
+    )
+    assert metrics["max_gap_deg"] == 360.0
+    assert metrics["convergence_time"] is None
