@@ -194,3 +194,58 @@ def test_gaps_look_at_robots_within_twice_d_max_and_convergence_needs_less_than_
     )
     assert metrics["max_gap_deg"] == 360.0
     assert metrics["convergence_time"] is None
+
+
+def test_compute_metrics_gives_every_key_with_its_value():
+    ring = _ring(4, 3.0)
+    samples = [_sample(0.0, ring, clearance=0.7, patterns=2), _sample(4.0, ring, patterns=3)]
+    metrics = compute_metrics(samples, "keys", 4.0, 2.0, 4.0, has_obstacles=True, wall_time=0.5)
+    assert metrics == {
+        "scene": "keys",
+        "duration": 4.0,
+        "robots": 4,
+        "entrapment_ratio": 1.0,
+        "max_gap_deg": pytest.approx(90.0),
+        "pattern_count": 3,
+        "min_obstacle_clearance": 0.7,
+        "robot_collisions": 0,
+        "max_speed": 0.5,
+        "tracking_error": 0.0,
+        "convergence_time": 0.0,
+        "gap_deg_per_target": [pytest.approx(90.0)],
+        "time_in_band": 1.0,
+        "samples": 2,
+        "wall_time": 0.5,
+        "real_time_factor": 8.0,
+    }
+
+
+def test_without_obstacles_clearance_is_null_and_without_slots_tracking_error_is_null():
+    ring = _ring(4, 3.0)
+    nowhere = np.full((4, 2), np.nan)
+    samples = [_sample(t, ring, slots=nowhere, clearance=0.3) for t in (0.0, 1.0)]
+    metrics = compute_metrics(samples, "s", 1.0, 2.0, 4.0, has_obstacles=False)
+    assert metrics["min_obstacle_clearance"] is None
+    assert metrics["tracking_error"] is None and metrics["convergence_time"] is None
+
+
+def test_tracking_error_counts_active_robots_with_a_slot_only():
+    import dataclasses
+
+    from ehgrn.metrics import tracking_error
+
+    positions = np.zeros((3, 2))
+    slots = np.array([[1.0, 0.0], [np.nan, np.nan], [0.0, 5.0]])
+    sample = dataclasses.replace(
+        _sample(0.0, positions, slots=slots), active=np.array([True, True, False])
+    )
+    assert tracking_error(sample) == 1.0
+    assert np.isnan(
+        tracking_error(dataclasses.replace(sample, steering_to=np.full((3, 2), np.nan)))
+    )
+
+
+def test_a_target_with_one_robot_near_does_not_hide_the_next_targets_gap():
+    targets = np.array([[0.0, 0.0], [30.0, 0.0]])
+    positions = np.vstack([[[3.0, 0.0]], _ring(4, 3.0, centre=(30.0, 0.0))])
+    assert largest_gaps(positions, targets, 8.0).tolist() == pytest.approx([360.0, 90.0])
