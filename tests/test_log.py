@@ -128,7 +128,8 @@ def test_every_channel_round_trips_with_counts_times_and_content(logged_run):
         assert len(stamps) == samples
         assert stamps == sorted(stamps) and stamps[0] == 0
         assert stamps[-1] == pytest.approx(4e9, abs=1e6)
-    assert len(by_topic["/morphogen"]) == 8  # upper layer at 2 Hz over 4 s
+    # upper layer at 2 Hz over 4 s; none at t = 0: the robot count travels by radio first
+    assert len(by_topic["/morphogen"]) == 7
     last_tf = by_topic["/tf"][-1][1]["transforms"]
     last_state = by_topic["/swarm/state"][-1][1]
     assert len(last_tf) == 6
@@ -260,6 +261,7 @@ def test_metadata_makes_the_log_self_describing(logged_run):
     assert attachments[0].data.decode() == SHORT_SCENE
 
 
+@pytest.mark.slow  # Node and the published schemas
 def test_every_message_validates_against_the_published_foxglove_schema(logged_run, node_readers):
     folder, _ = logged_run
     printed = subprocess.run(
@@ -271,9 +273,10 @@ def test_every_message_validates_against_the_published_foxglove_schema(logged_ru
         if schema_name.startswith("foxglove."):
             jsonschema.validate(data, schemas[schema_name])
             checked += 1
-    assert checked == 3 * 41 - 41 + 8
+    assert checked == 3 * 41 - 41 + 7  # /morphogen: no pattern at t = 0 (see above)
 
 
+@pytest.mark.slow  # Node
 def test_an_independent_reader_reads_the_file_with_crc_checks(logged_run, node_readers):
     folder, _ = logged_run
     printed = subprocess.run(
@@ -284,7 +287,7 @@ def test_an_independent_reader_reads_the_file_with_crc_checks(logged_run, node_r
         text=True,
     ).stdout
     topics = json.loads(printed)["topics"]
-    assert topics == {"/tf": 41, "/scene": 41, "/swarm/state": 41, "/morphogen": 8, "/metrics": 41}
+    assert topics == {"/tf": 41, "/scene": 41, "/swarm/state": 41, "/morphogen": 7, "/metrics": 41}
 
 
 def test_metrics_from_the_log_equal_the_runs(logged_run):
@@ -321,6 +324,8 @@ def test_the_metrics_channel_plots_the_runs_metrics_over_time(logged_run):
     )
     assert max(row["max_speed"] for row in rows) == pytest.approx(metrics["max_speed"])
     assert sum(row["robot_contacts"] for row in rows) == metrics["robot_collisions"]
+    spacings = [row["min_slot_spacing"] for row in rows if row["min_slot_spacing"] is not None]
+    assert min(spacings) == pytest.approx(metrics["min_slot_spacing"])
 
 
 def test_replay_snapshots_match_the_runs(logged_run, tmp_path):
@@ -414,6 +419,7 @@ def test_node_is_available_for_the_independent_reader():
     assert shutil.which("node") and os.access(shutil.which("node"), os.X_OK)
 
 
+@pytest.mark.slow  # renders and encodes 41 frames
 def test_replay_writes_a_video_of_every_logged_state(logged_run, tmp_path):
     import imageio.v3 as iio
 
