@@ -217,6 +217,9 @@ def test_compute_metrics_gives_every_key_with_its_value():
         "samples": 2,
         "wall_time": 0.5,
         "real_time_factor": 8.0,
+        "min_slot_spacing": None,  # no sample carries pattern slots
+        "caged_fraction": 0.0,  # a 90-degree gap is not below 90
+        "complete": True,
     }
 
 
