@@ -562,7 +562,7 @@ def output_cases() -> list[Case]:
             "smaller things",
         ),
         case("run my.toml --log my.toml", lambda f: _own_scene_as_log(f), "smaller things"),
-        case("metrics L --json L", lambda f: ["metrics", scene, "--json", scene]),
+        case("metrics L --json L", lambda f: ["metrics", _copy(f), "--json", _copy(f)]),
         case(
             "pattern --json is a folder",
             lambda f: ["pattern", scene, "--json", str(existing_folder(f))],
@@ -572,7 +572,7 @@ def output_cases() -> list[Case]:
             lambda f: ["pattern", scene, "--png", str(under_file(f) / "p.png")],
         ),
         case("export -o is a folder", lambda f: ["export", scene, "-o", str(existing_folder(f))]),
-        case("export -o is the scene", lambda f: ["export", scene, "-o", scene]),
+        case("export -o is the scene", lambda f: ["export", _copy(f), "-o", _copy(f)]),
         case(
             "evolve --out is a folder",
             lambda f: ["evolve", "--generations", "1", "--out", str(existing_folder(f))],
@@ -586,6 +586,14 @@ def output_cases() -> list[Case]:
             lambda f: ["replay", scene, "--video", str(existing_folder(f))],
         ),
     ]
+
+
+def _copy(folder: Path) -> str:
+    """A copy of a shipped scene in the case's folder: no case may write to the repository."""
+    path = folder / "copy.toml"
+    if not path.exists():
+        path.write_text(SCENES[0].read_text())
+    return str(path)
 
 
 def _own_scene_as_log(folder: Path) -> list[str]:

@@ -82,11 +82,14 @@ def main() -> None:
     parser.add_argument("--limit", type=int, default=10, help="seconds per case (default 10)")
     parser.add_argument("--sample", type=int, help="only this many scene mutants (seeded)")
     parser.add_argument("--json", help="write every case's outcome here")
+    parser.add_argument("--groups", help="only these groups (comma-separated)")
     arguments = parser.parse_args()
     import ehgrn
 
     print(f"testing {Path(ehgrn.__file__).parent}", flush=True)
     cases = all_cases(sample=arguments.sample, seed=13)
+    if arguments.groups:
+        cases = [case for case in cases if case.group in arguments.groups.split(",")]
     with tempfile.TemporaryDirectory(prefix="ehgrn-fuzz-") as scratch:
         source = make_source_log(Path(scratch) / "source.mcap")
         results = []
