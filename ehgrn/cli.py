@@ -86,6 +86,8 @@ def _run(arguments: argparse.Namespace) -> int:
         snapshot_size=arguments.snapshot_size,
         progress=sys.stderr.isatty(),
         overrides=dict(parse_assignment(item) for item in arguments.set),
+        live=arguments.live,
+        pace=arguments.pace,
     )
     keys = (
         "entrapment_ratio",
@@ -192,6 +194,18 @@ def build_parser() -> argparse.ArgumentParser:
         default=SNAPSHOT_SIZE,
         metavar="WxH",
         help="snapshot resolution in pixels (default {}x{})".format(*SNAPSHOT_SIZE),
+    )
+    run.add_argument(
+        "--live",
+        nargs="?",
+        const="127.0.0.1:8765",
+        metavar="HOST:PORT",
+        help="serve the run to Foxglove while it simulates (default 127.0.0.1:8765)",
+    )
+    run.add_argument(
+        "--pace",
+        type=float,
+        help="hold the run at this multiple of real time (default 1 with --live, else unpaced)",
     )
     run.add_argument(
         "--set",
@@ -301,7 +315,9 @@ def _add_sweep_commands(commands) -> None:
 
     report = commands.add_parser("sweep-report", help="a sweep's results table, grouped")
     report.add_argument("directory", help="the sweep's --out folder")
-    report.add_argument("--by", help="group by this column (a grid field, scene or seed)")
+    report.add_argument(
+        "--by", help="group by this column (a grid field, scene or seed; several: a,b)"
+    )
     report.add_argument(
         "--plot",
         nargs="?",
@@ -310,6 +326,8 @@ def _add_sweep_commands(commands) -> None:
         help="also draw success rate and metrics against --by (default FILE: DIR/report.png)",
     )
     report.set_defaults(handler=_sweep_report)
+
+
 def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 

@@ -80,6 +80,17 @@ def tracking_error(sample: MetricSample) -> float:
     )
 
 
+#: Largest gap (deg) below which a target counts as caged (contract section 7).
+CAGE_GAP = 90.0
+
+
+def caged(sample: MetricSample, d_max: float) -> bool:
+    """Whether, for every target, the largest angular gap between the robots within
+    2 * d_max of it (as in ``max_gap_deg``) is below ``CAGE_GAP`` degrees."""
+    gaps = largest_gaps(sample.positions, sample.target_positions, 2 * d_max)
+    return bool(np.all(gaps < CAGE_GAP))
+
+
 def sample_metrics(sample: MetricSample, d_min: float, d_max: float) -> dict:
     """The run's metrics at one sample, for plotting them over time (the ``/metrics``
     channel): the same functions as ``compute_metrics``, on this sample alone. A metric
@@ -92,12 +103,13 @@ def sample_metrics(sample: MetricSample, d_min: float, d_max: float) -> dict:
             sample.positions, sample.target_positions, d_min, d_max
         ),
         "max_gap_deg": float(gaps.max()),
-        "caged": bool(np.all(gaps < 90.0)),
+        "caged": bool(np.all(gaps < CAGE_GAP)),
         "tracking_error": error if np.isfinite(error) else None,
         "min_obstacle_clearance": sample.min_clearance_since_last,
         "pattern_count": int(sample.pattern_count),
         "robot_contacts": int(sample.new_robot_contacts),
         "max_speed": float(sample.max_speed_since_last),
+        "min_slot_spacing": min_slot_spacing([sample]),
     }
 
 
@@ -152,6 +164,15 @@ def compute_metrics(
             float(np.nanmean(errors[final])) if np.isfinite(errors[final]).any() else None
         ),
         "convergence_time": convergence,
+        "caged_fraction": float(
+            np.mean(
+                [
+                    caged(s, d_max)
+                    for s, last_window in zip(samples, final, strict=True)
+                    if last_window
+                ]
+            )
+        ),
         "min_slot_spacing": min_slot_spacing(samples),
         "gap_deg_per_target": [float(g) for g in gaps],
         "time_in_band": float(np.mean(in_band)),

@@ -230,6 +230,10 @@ def encode_grid(sample: Sample) -> dict | None:
     }
 
 
+def _optional(values: np.ndarray | None) -> np.ndarray | None:
+    return None if values is None else np.ascontiguousarray(values)
+
+
 def encode_state(sample: Sample) -> dict:
     """Arrays go to orjson as they are (it writes numpy arrays itself)."""
     return {
@@ -249,6 +253,9 @@ def encode_state(sample: Sample) -> dict:
         "new_robot_contacts": sample.new_robot_contacts,
         "max_speed_since_last": sample.max_speed_since_last,
         "min_clearance_since_last": sample.min_clearance_since_last,
+        "estimated_positions": _optional(sample.estimated_positions),
+        "estimated_headings": _optional(sample.estimated_headings),
+        "radio": sample.radio,
         "pattern": (
             [
                 {
@@ -295,6 +302,16 @@ STATE_SCHEMA = {
         "new_robot_contacts": {"type": "integer"},
         "max_speed_since_last": {"type": "number"},
         "min_clearance_since_last": {"type": ["number", "null"]},
+        # issue 10: what the robots believed, beside the truth above
+        "estimated_positions": {
+            "type": ["array", "null"],
+            "description": "each robot's estimate of its own position (m)",
+        },
+        "estimated_headings": {"type": ["array", "null"], "description": "own heading (rad)"},
+        "radio": {
+            "type": ["object", "null"],
+            "description": "radio messages sent, lost, delayed since the start",
+        },
     },
 }
 
@@ -335,6 +352,10 @@ METRICS_SCHEMA = {
         "max_speed": {
             "type": "number",
             "description": "largest planar robot speed (m/s) since the last sample",
+        },
+        "min_slot_spacing": {
+            **_NUMBER_OR_NULL,
+            "description": "smallest slot spacing (m) of a pattern regenerated at this sample",
         },
     },
     "additionalProperties": {"type": ["number", "boolean", "null"]},
