@@ -166,16 +166,17 @@ def test_wheel_commands_equal_the_dense_controllers(scene_name, seconds):
     assert np.isfinite(sparse.steering_to).any()
 
 
-def test_pairs_are_exactly_the_dense_threshold_tables():
+@pytest.mark.parametrize("count", [30, 300])  # a full table, then KD-trees
+def test_pairs_are_exactly_the_dense_threshold_tables(count):
     rng = np.random.default_rng(4)
-    points = rng.uniform(-3, 3, (300, 2))
+    points = rng.uniform(-3, 3, (count, 2))
     points[1] = points[0] + [0.5, 0.0]  # a pair exactly at the radius
     pairs, distances = pairs_within(points, 0.5)
     dense = pairwise_distances(points, points) <= 0.5
     np.fill_diagonal(dense, False)
     assert np.array_equal(pairs, np.argwhere(dense))
     assert np.array_equal(distances, pairwise_distances(points, points)[dense])
-    others = rng.uniform(-3, 3, (7, 2))
+    others = rng.uniform(-3, 3, (count // 5 + 1, 2))
     pairs, distances = pairs_between(points, others, 1.2)
     dense = pairwise_distances(points, others) <= 1.2
     assert np.array_equal(pairs, np.argwhere(dense))

@@ -1,69 +1,123 @@
 """Benchmark the full simulation loop against bare ``mj_step`` on the same model, in one run.
 
-    python tools/bench_sim.py [--seconds S] [--robots 20,100,500,1000]
+    python tools/bench_sim.py [--seconds 20] [--robots 20,100,1000,5000] [--spacing 0.4]
 
-For each swarm size: one static target, robots spawned in a disc; the full loop (sensing,
-upper layer at its rate, lower layer, drive, physics, contact bookkeeping) and bare
-``mj_step`` replaying the wheel commands the full loop gave, control step by control step.
-Also times the paper's Fig. 4 scene end to end.
+Cases, each in its own process (so that its peak memory is its own):
+
+- ``swarms``: sub-swarms of 20 robots, each spawned beside its own target on a 14 m grid,
+  with a 5 m radio (the groups never hear each other), converging for ``--seconds``;
+- ``one swarm``: one target and as many robots as its ring holds at ``--spacing`` m between
+  slots (the ring's length / spacing);
+- the paper's Fig. 4 scene end to end, without observers.
+
+For each: the full loop's real-time factor (sensing, upper layer, lower layer, drive,
+physics, contact bookkeeping), bare ``mj_step`` replaying the wheel commands the full loop
+gave on the same model, their ratio, the cost per robot-step (wall time of the full loop
+over robots x control steps, in microseconds), the share of the loop spent in the upper
+layer, and the peak resident memory of the process.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import resource
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from ehgrn.scene import load_scene, parse_scene
+from ehgrn.scene import Scene, load_scene, parse_scene
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import preset
 from ehgrn.upper.pattern import generate_patterns
 
 ROOT = Path(__file__).resolve().parents[1]
+GROUP = 20  # robots per sub-swarm
+GRID = 14.0  # m between targets
+RADIO = 5.0  # m
+SPAWN_OFFSET, SPAWN_RADIUS = 2.8, 1.1  # m: within 3.9 m of its target, > 10 m from the others
 
 
-def swarm_scene(count: int, seconds: float):
-    radius = max(3.0, 0.25 * np.sqrt(count) * 1.3)
+def _disc(rng: np.random.Generator, centre: np.ndarray, radius: float, count: int) -> np.ndarray:
+    """``count`` points in a disc, at least 0.25 m apart (rejection sampling)."""
+    points: list[np.ndarray] = []
+    while len(points) < count:
+        r, a = radius * np.sqrt(rng.random()), 2 * np.pi * rng.random()
+        point = centre + r * np.array([np.cos(a), np.sin(a)])
+        if all(np.hypot(*(point - other)) >= 0.25 for other in points):
+            points.append(point)
+    return np.array(points)
+
+
+def swarms_scene(count: int, seconds: float) -> Scene:
+    """Sub-swarms of 20 around their own targets on a 14 m grid (``count`` a multiple of 20)."""
+    rng = np.random.default_rng(1)
+    groups = max(1, count // GROUP)
+    side = int(np.ceil(np.sqrt(groups)))
+    targets = GRID * np.array([[i % side, i // side] for i in range(groups)], dtype=float)
+    rows = []
+    for target in targets:
+        angle = rng.uniform(0, 2 * np.pi)
+        centre = target + SPAWN_OFFSET * np.array([np.cos(angle), np.sin(angle)])
+        for x, y in _disc(rng, centre, SPAWN_RADIUS, GROUP):
+            rows.append(f"[{x:.4f}, {y:.4f}, {rng.uniform(-np.pi, np.pi):.4f}]")
+    target_tables = "".join(f"[[targets]]\nposition = [{x}, {y}]\n" for x, y in targets)
     return parse_scene(f"""
-name = "bench-{count}"
+name = "swarms-{count}"
+duration = {seconds}
+seed = 1
+[swarm]
+count = {len(rows)}
+positions = [{", ".join(rows)}]
+comm_range = {RADIO}
+{target_tables}""")
+
+
+def ring_capacity(spacing: float) -> int:
+    """Robots one target's ring holds at ``spacing`` m between slots."""
+    field = generate_patterns([[0.0, 0.0]], [], preset("default"), 20)
+    return int(sum(p.curve.length for p in field.patterns) // spacing)
+
+
+def one_swarm_scene(count: int, seconds: float) -> Scene:
+    radius = max(1.5, 0.25 * np.sqrt(count) * 1.3)
+    return parse_scene(f"""
+name = "one-swarm-{count}"
 duration = {seconds}
 seed = 1
 [swarm]
 count = {count}
-spawn = {{ center = [0.0, -{radius + 6.0}], radius = {radius} }}
-sensing_range = {2 * radius + 12.0}
-comm_range = 5.0
+spawn = {{ center = [0.0, -{radius + 4.0}], radius = {radius} }}
+sensing_range = {2 * radius + 10.0}
+comm_range = {RADIO}
 [[targets]]
 position = [0.0, 0.0]
 """)
 
 
-def warm_up() -> float:
-    """Pay the process's one-off costs (scikit-learn's first KMeans fit loads threadpoolctl and
-    counts cores in a subprocess) before timing; returns what they cost (s)."""
-    started = time.perf_counter()
-    generate_patterns([[0.0, 0.0]], [], preset("default"), 20)
-    return time.perf_counter() - started
-
-
-def measure(count: int, seconds: float) -> tuple[float, float]:
-    """Wall time (s) of the full loop, and of bare ``mj_step`` replaying the same wheel
-    commands into the same model (so both move the robots alike)."""
-    simulation = Simulation(swarm_scene(count, seconds))
+def measure(scene: Scene) -> dict:
+    """Full loop and bare replay of one scene, in this process."""
+    simulation = Simulation(scene)
     commands = []
-    step = simulation.control_step
+    step, update = simulation.control_step, simulation.controller.update_patterns
+    upper = [0.0]
 
     def recorded(index: int) -> None:
         step(index)
         commands.append(simulation.data.ctrl.copy())
 
+    def timed_update(sensing) -> None:
+        started = time.perf_counter()
+        update(sensing)
+        upper[0] += time.perf_counter() - started
+
     simulation.control_step = recorded
-    started = time.perf_counter()
-    simulation.run()
-    full = time.perf_counter() - started
+    simulation.controller.update_patterns = timed_update
+    full = simulation.run().wall_time
     model, data = simulation.model, simulation.data
     mujoco.mj_resetDataKeyframe(model, data, simulation.arena.spawn_key)
     mujoco.mj_forward(model, data)
@@ -73,40 +127,69 @@ def measure(count: int, seconds: float) -> tuple[float, float]:
         data.ctrl[:] = ctrl
         mujoco.mj_step(model, data, substeps)
     bare = time.perf_counter() - started
-    return full, bare
+    seconds = simulation.time
+    return {
+        "robots": scene.robot_count,
+        "seconds": seconds,
+        "full": full,
+        "bare": bare,
+        "upper_share": upper[0] / full,
+        "per_robot_step_us": full / (scene.robot_count * len(commands)) * 1e6,
+        "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }
+
+
+def _case(kind: str, count: int, seconds: float) -> Scene:
+    if kind == "swarms":
+        return swarms_scene(count, seconds)
+    if kind == "one":
+        return one_swarm_scene(count, seconds)
+    return load_scene(ROOT / "scenes" / "fig4_two_targets_moving_obstacle.toml")
+
+
+def _in_subprocess(kind: str, count: int, seconds: float) -> dict:
+    output = subprocess.run(
+        [sys.executable, __file__, "--case", f"{kind}:{count}:{seconds}"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    return json.loads(output.strip().splitlines()[-1])
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--seconds",
-        type=float,
-        default=36.0,
-        help="sim seconds per size (default 36, a paper scene's length)",
-    )
-    parser.add_argument("--robots", default="20,100,500,1000")
-    parser.add_argument("--repeats", type=int, default=3, help="interleaved repeats (median)")
+    parser.add_argument("--seconds", type=float, default=20.0, help="sim seconds per case")
+    parser.add_argument("--robots", default="20,100,1000,5000", help="sub-swarm sizes")
+    parser.add_argument("--spacing", type=float, default=0.4, help="m between ring slots")
+    parser.add_argument("--case", help=argparse.SUPPRESS)  # kind:count:seconds, one process
     arguments = parser.parse_args()
-    print(f"one-off start-up of the first upper-layer run (excluded below): {warm_up():.3f} s\n")
-    print("| robots | sim s | full loop s | bare mj_step s | RTF full | RTF bare | full / bare |")
-    print("|---|---|---|---|---|---|---|")
-    for count in [int(item) for item in arguments.robots.split(",")]:
-        seconds = arguments.seconds if count <= 100 else min(arguments.seconds, 2.0)
-        repeats = arguments.repeats if count <= 100 else 1
-        runs = [measure(count, seconds) for _ in range(repeats)]
-        full = float(np.median([run[0] for run in runs]))
-        bare = float(np.median([run[1] for run in runs]))
+    if arguments.case:
+        kind, count, seconds = arguments.case.split(":")
+        generate_patterns([[0.0, 0.0]], [], preset("default"), 20)  # one-off start-up costs
+        print(json.dumps(measure(_case(kind, int(count), float(seconds)))))
+        return
+    capacity = ring_capacity(arguments.spacing)
+    cases = [("swarms", int(n)) for n in arguments.robots.split(",")] + [("one", capacity)]
+    print(
+        "| case | robots | sim s | RTF full loop | RTF bare mj_step | full / bare | "
+        "us per robot-step | upper layer share | peak memory MB |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for kind, count in cases + [("fig4", 20)]:
+        result = _in_subprocess(kind, count, arguments.seconds)
+        name = {"swarms": "sub-swarms of 20", "one": "one swarm", "fig4": "Fig. 4 scene"}[kind]
+        seconds = result["seconds"]
         print(
-            f"| {count} | {seconds:g} | {full:.2f} | {bare:.2f} | {seconds / full:.2f} | "
-            f"{seconds / bare:.2f} | {full / bare:.2f} |",
+            f"| {name} | {result['robots']} | {seconds:g} | "
+            f"{seconds / result['full']:.2f} | {seconds / result['bare']:.2f} | "
+            f"{result['full'] / result['bare']:.2f} | {result['per_robot_step_us']:.1f} | "
+            f"{100 * result['upper_share']:.0f} % | {result['peak_mb']:.0f} |",
             flush=True,
         )
-    scene = load_scene(ROOT / "scenes" / "fig4_two_targets_moving_obstacle.toml")
-    walls = [Simulation(scene).run().wall_time for _ in range(arguments.repeats)]
-    wall = float(np.median(walls))
     print(
-        f"\nFig. 4 scene, {scene.robot_count} robots, {scene.duration:g} s: wall {wall:.2f} s, "
-        f"real-time factor {scene.duration / wall:.1f} (median of {arguments.repeats})"
+        f"\none swarm: {capacity} robots, the ring's length over {arguments.spacing} m; "
+        "a robot-step is one robot for one control step (20 Hz)"
     )
 
 

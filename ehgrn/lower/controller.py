@@ -89,9 +89,9 @@ def sense(
     reach = sensing_range + (float(np.max(obstacle_radii)) if len(obstacle_radii) else 0.0)
     obstacle_pairs, obstacle_distances = pairs_between(positions, obstacle_positions, reach)
     seen = obstacle_distances - obstacle_radii[obstacle_pairs[:, 1]] <= sensing_range
-    radio_pairs, radio_distances = pairs_within(positions, comm_range)
-    talking = active[radio_pairs[:, 0]] & active[radio_pairs[:, 1]]
-    neighbour_pairs, neighbour_distances = pairs_within(positions, neighbourhood_radius)
+    near, distances = pairs_within(positions, max(comm_range, neighbourhood_radius))
+    talking = active[near[:, 0]] & active[near[:, 1]] & (distances <= comm_range)
+    close = distances <= neighbourhood_radius
     return Sensing(
         time=time,
         positions=positions,
@@ -103,10 +103,10 @@ def sense(
         obstacle_radii=obstacle_radii,
         obstacle_pairs=obstacle_pairs[seen],
         obstacle_distances=obstacle_distances[seen],
-        radio_pairs=radio_pairs[talking],
-        radio_distances=radio_distances[talking],
-        neighbour_pairs=neighbour_pairs,
-        neighbour_distances=neighbour_distances,
+        radio_pairs=near[talking],
+        radio_distances=distances[talking],
+        neighbour_pairs=near[close],
+        neighbour_distances=distances[close],
     )
 
 

@@ -161,6 +161,19 @@ def _add_base(body: mujoco.MjsBody, name: str, base: str) -> None:
     body.add_joint(name=f"{name}_yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
 
 
+def _add_robots(spec: mujoco.MjSpec, robot: mujoco.MjSpec, count: int, base: str) -> None:
+    """Attach ``count`` robots named ``robot{i}/...``, with their base joints.
+
+    Building a spec of N bodies is O(N^2) in MuJoCo 4.0.1 (every added element re-hashes the
+    whole spec; google-deepmind/mujoco#3397, fixes not released), for attaches and XML alike:
+    1000 robots take minutes on a loaded machine. It is a one-off cost before the run.
+    """
+    spec.copy_during_attach = True
+    for index in range(count):
+        spec.attach(robot, prefix=f"robot{index}/", frame=spec.worldbody.add_frame())
+        _add_base(spec.body(f"robot{index}/epuck"), f"robot{index}/root", base)
+
+
 def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
     """Compile the scene's world with robots at ``poses`` (N, 3); ``visual`` keeps the robots'
     visual geoms (for rendering; the physics never needs them)."""
@@ -178,12 +191,7 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
         fovy=45.0,
         mode=mujoco.mjtCamLight.mjCAMLIGHT_FIXED,
     )
-    robot = robot_spec(base, visual, scene.max_speed / WHEEL_RADIUS)
-    spec.copy_during_attach = True
-    for index in range(len(poses)):
-        frame = spec.worldbody.add_frame()
-        spec.attach(robot, prefix=f"robot{index}/", frame=frame)
-        _add_base(spec.body(f"robot{index}/epuck"), f"robot{index}/root", base)
+    _add_robots(spec, robot_spec(base, visual, scene.max_speed / WHEEL_RADIUS), len(poses), base)
     for index, _ in enumerate(scene.targets):
         body = spec.worldbody.add_body(name=f"target{index}", mocap=True)
         body.add_geom(
