@@ -10,9 +10,11 @@ the scene's speed cap: a wheel rim never exceeds ``max_speed``.
 
 from __future__ import annotations
 
+from copy import deepcopy as copy_element
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from xml.etree import ElementTree
 
 import mujoco
 import numpy as np
@@ -152,26 +154,59 @@ def robot_spec(base: str, visual: bool, max_wheel_speed: float) -> mujoco.MjSpec
     return robot
 
 
-def _add_base(body: mujoco.MjsBody, name: str, base: str) -> None:
-    if base == "free":
-        body.add_freejoint(name=name)
-        return
-    for axis, suffix in (([1, 0, 0], "x"), ([0, 1, 0], "y"), ([0, 0, 1], "z")):
-        body.add_joint(name=f"{name}_{suffix}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
-    body.add_joint(name=f"{name}_yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+def _with_robots(spec: mujoco.MjSpec, robot: mujoco.MjSpec, count: int, base: str) -> mujoco.MjSpec:
+    """The world ``spec`` with ``count`` copies of ``robot`` named ``robot{i}/...`` and their
+    base joints, as a new spec parsed from one MJCF document.
 
-
-def _add_robots(spec: mujoco.MjSpec, robot: mujoco.MjSpec, count: int, base: str) -> None:
-    """Attach ``count`` robots named ``robot{i}/...``, with their base joints.
-
-    Building a spec of N bodies is O(N^2) in MuJoCo 4.0.1 (every added element re-hashes the
-    whole spec; google-deepmind/mujoco#3397, fixes not released), for attaches and XML alike:
-    1000 robots take minutes on a loaded machine. It is a one-off cost before the run.
+    Building a spec element by element is O(N^2) in MuJoCo 4.0.1: every added element
+    re-hashes the whole spec (google-deepmind/mujoco#3397; the fixes are not released), and
+    ``MjSpec.attach`` copies a robot element by element. 1000 attached robots took 134 s on
+    the loaded machine. The robot's MJCF (``robot.to_xml()``) is therefore repeated in the
+    world's MJCF, its names prefixed and its default classes and materials shared, and
+    parsed once (1000 robots in about 2 s; the parser is quadratic too, with a far smaller
+    constant).
     """
-    spec.copy_during_attach = True
+    world = ElementTree.fromstring(spec.to_xml())
+    model = ElementTree.fromstring(robot.to_xml())
+    for section in ("default", "asset"):
+        target = world.find(section)
+        if target is None:
+            target = ElementTree.SubElement(world, section)
+        target.extend(list(model.find(section)))
+    body, actuators = model.find("worldbody/body"), list(model.find("actuator"))
+    worldbody = world.find("worldbody")
+    first_mocap = next(
+        (i for i, child in enumerate(worldbody) if child.get("mocap") == "true"), len(worldbody)
+    )
+    robots, actuator_section = [], world.find("actuator")
+    if actuator_section is None:
+        actuator_section = ElementTree.SubElement(world, "actuator")
     for index in range(count):
-        spec.attach(robot, prefix=f"robot{index}/", frame=spec.worldbody.add_frame())
-        _add_base(spec.body(f"robot{index}/epuck"), f"robot{index}/root", base)
+        prefix = f"robot{index}/"
+        copy = copy_element(body)
+        for element in copy.iter():
+            if "name" in element.attrib:
+                element.set("name", prefix + element.get("name"))
+        for position, joint in enumerate(_base_joints(prefix + "root", base)):
+            copy.insert(position, joint)
+        robots.append(copy)
+        for actuator in actuators:
+            wheel = copy_element(actuator)
+            wheel.set("name", prefix + wheel.get("name"))
+            wheel.set("joint", prefix + wheel.get("joint"))
+            actuator_section.append(wheel)
+    worldbody[first_mocap:first_mocap] = robots
+    return mujoco.MjSpec.from_string(ElementTree.tostring(world, encoding="unicode"))
+
+
+def _base_joints(name: str, base: str) -> list[ElementTree.Element]:
+    if base == "free":
+        return [ElementTree.Element("freejoint", name=name)]
+    slides = [
+        ElementTree.Element("joint", name=f"{name}_{axis}", type="slide", axis=vector)
+        for axis, vector in (("x", "1 0 0"), ("y", "0 1 0"), ("z", "0 0 1"))
+    ]
+    return [*slides, ElementTree.Element("joint", name=f"{name}_yaw", type="hinge", axis="0 0 1")]
 
 
 def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
@@ -191,7 +226,6 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
         fovy=45.0,
         mode=mujoco.mjtCamLight.mjCAMLIGHT_FIXED,
     )
-    _add_robots(spec, robot_spec(base, visual, scene.max_speed / WHEEL_RADIUS), len(poses), base)
     for index, _ in enumerate(scene.targets):
         body = spec.worldbody.add_body(name=f"target{index}", mocap=True)
         body.add_geom(
@@ -214,10 +248,15 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
             conaffinity=2,
             condim=1,
         )
+    spec = _with_robots(
+        spec, robot_spec(base, visual, scene.max_speed / WHEEL_RADIUS), len(poses), base
+    )
     robot_qpos_size = BASE_QPOS[base] + 2  # base joints, then the two wheels
     spawn = np.zeros(len(poses) * robot_qpos_size)
     spec.add_key(name="spawn", qpos=spawn)
     model = spec.compile()
+    max_wheel_speed = scene.max_speed / WHEEL_RADIUS  # exact: MJCF text keeps 6 digits
+    model.actuator_ctrlrange[:] = [-max_wheel_speed, max_wheel_speed]
     count = len(poses)
 
     def ids(kind: mujoco.mjtObj, names: list[str]) -> NDArray[np.int64]:
