@@ -1,113 +1,63 @@
 """The swarm's controllers, one per robot, computed for all robots at once.
 
-Contract (ARGoS style): ``reset(rng)``, ``update_patterns(sensing)`` at the upper-layer rate
-and ``control_step(sensing)`` at the control rate. Each robot uses only what it senses
-(targets and obstacles within ``sensing_range``, stopped robots within r_n) and what its
-radio neighbours (within ``comm_range``) told it: their positions and the pattern they hold.
-The controller knows nothing of MuJoCo; only the simulator fills ``Sensing``.
+Contract (ARGoS style): ``reset(rng)``, ``update_patterns(sensing)`` at the upper-layer rate,
+``control_step(sensing)`` at the control rate and ``outbox()`` after it. Each robot uses only
+its estimates (its own pose, the targets, obstacles and neighbours it senses, all noisy) and
+the messages that reached it (``lower/messages.py``): sightings, the leader and robot count,
+the pattern and the slot claims travel one radio hop per control step. The controller knows
+nothing of MuJoCo or of the truth; only the simulator fills ``Sensing``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
-from ehgrn.geometry import pairs_between, pairs_within
+from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, claim_slots
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
-from ehgrn.lower.slots import nearest_slots
+from ehgrn.lower.messages import (
+    NOBODY,
+    Detections,
+    Election,
+    Inbox,
+    NeighbourMemory,
+    first_per_group,
+    merge_sightings,
+    subtree_counts,
+)
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-from ehgrn.upper.pattern import Pattern, PatternField, generate_patterns
+from ehgrn.upper.pattern import ClusterCache, Pattern, PatternField, generate_patterns
 
 NO_PATTERN = -1
+
+#: Slot rules: "claims" (decentralised, ``lower/claims.py``), "assignment" (a central
+#: minimum-total-squared-distance solve over each pattern's holders, for comparison only),
+#: "nearest" (Eq. 20 alone).
+SLOT_RULES = ("claims", "assignment", "nearest")
 
 
 @dataclass(frozen=True)
 class Sensing:
-    """What the robots' sensors and radios give at one instant (filled by the simulator).
+    """What one control step gives the robots: estimates and messages only (no truth).
 
-    Every relation between robots, and between robots and targets or obstacles, is an edge
-    list, never an (N, N) table: the cost of a step grows with the robots and their
-    neighbours, not with the square of the swarm. Pairs are sorted by their first column,
-    then their second.
+    Positions are world-frame estimates (m) made from each robot's own noisy pose estimate.
     """
 
-    time: float  # s
-    positions: NDArray  # (N, 2) m, own localisation
-    headings: NDArray  # (N,) rad
+    time: float  # s, the shared clock
+    positions: NDArray  # (N, 2) m, each robot's estimate of its own position
+    headings: NDArray  # (N,) rad, each robot's estimate of its own heading
     active: NDArray[np.bool_]  # (N,) robots still working (stopped ones neither move nor talk)
-    target_positions: NDArray  # (T, 2) m, readable only where sensed
-    target_pairs: NDArray[np.int64]  # (K, 2) robot, target: the target is within sensing range
-    obstacle_positions: NDArray  # (O, 2) m
-    obstacle_radii: NDArray  # (O,) m
-    obstacle_pairs: NDArray[np.int64]  # (G, 2) robot, obstacle: its surface within sensing range
-    obstacle_distances: NDArray  # (G,) m, robot to obstacle centre, per obstacle pair
-    radio_pairs: NDArray[np.int64]  # (E, 2) i -> j: j within comm range, both active, i != j
-    radio_distances: NDArray  # (E,) m, per radio pair
-    neighbour_pairs: NDArray[np.int64]  # (F, 2) i, j: j within r_n of i (working or not), i != j
-    neighbour_distances: NDArray  # (F,) m, range-and-bearing distance, per neighbour pair
-
-    @property
-    def target_visible(self) -> NDArray[np.bool_]:
-        """(N, T) which targets each robot senses (for observers and tests, not the loop)."""
-        return _dense(self.target_pairs, len(self.positions), len(self.target_positions))
-
-    @property
-    def obstacle_visible(self) -> NDArray[np.bool_]:
-        """(N, O) which obstacles each robot senses (for observers and tests, not the loop)."""
-        return _dense(self.obstacle_pairs, len(self.positions), len(self.obstacle_positions))
-
-
-def _dense(pairs: NDArray[np.int64], rows: int, columns: int) -> NDArray[np.bool_]:
-    table = np.zeros((rows, columns), dtype=bool)
-    table[pairs[:, 0], pairs[:, 1]] = True
-    return table
-
-
-def sense(
-    time: float,
-    positions: NDArray,
-    headings: NDArray,
-    active: NDArray[np.bool_],
-    target_positions: NDArray,
-    obstacle_positions: NDArray,
-    obstacle_radii: NDArray,
-    sensing_range: float,
-    comm_range: float,
-    neighbourhood_radius: float,
-) -> Sensing:
-    """Ideal sensing from true poses (KD-trees, O(N log N + pairs)): targets and obstacle
-    surfaces within ``sensing_range``, radio links within ``comm_range`` between working
-    robots, and every robot within ``neighbourhood_radius`` (r_n) of another, all in m."""
-    target_pairs, _ = pairs_between(positions, target_positions, sensing_range)
-    reach = sensing_range + (float(np.max(obstacle_radii)) if len(obstacle_radii) else 0.0)
-    obstacle_pairs, obstacle_distances = pairs_between(positions, obstacle_positions, reach)
-    seen = obstacle_distances - obstacle_radii[obstacle_pairs[:, 1]] <= sensing_range
-    near, distances = pairs_within(positions, max(comm_range, neighbourhood_radius))
-    talking = active[near[:, 0]] & active[near[:, 1]] & (distances <= comm_range)
-    close = distances <= neighbourhood_radius
-    return Sensing(
-        time=time,
-        positions=positions,
-        headings=headings,
-        active=active,
-        target_positions=target_positions,
-        target_pairs=target_pairs,
-        obstacle_positions=obstacle_positions,
-        obstacle_radii=obstacle_radii,
-        obstacle_pairs=obstacle_pairs[seen],
-        obstacle_distances=obstacle_distances[seen],
-        radio_pairs=near[talking],
-        radio_distances=distances[talking],
-        neighbour_pairs=near[close],
-        neighbour_distances=distances[close],
-    )
+    targets: Detections  # targets each robot senses within its sensing range
+    obstacles: Detections  # obstacles sensed (by their surface) within the sensing range
+    obstacle_radii: NDArray  # (O,) m, known sizes of the obstacles, by id
+    neighbours: Detections  # robots each robot senses within r_n (range and bearing)
+    inbox: Inbox  # the messages that arrived this round
 
 
 @dataclass(frozen=True)
@@ -118,19 +68,22 @@ class ControllerSettings:
     axle_length: float  # m
     wheel_radius: float  # m
     obstacles_in_upper_layer: bool = True
-    #: "assignment": slots assigned by the organisers (minimum total squared distance);
-    #: "nearest": every robot takes its nearest slot, the paper's Eq. 20 alone.
-    slot_rule: str = "assignment"
-    #: The central assignment (O(n^3)) runs only for groups of at most this many robots;
-    #: larger groups take their nearest slots (Eq. 20).
-    assignment_limit: int = 100
+    #: one of ``SLOT_RULES``
+    slot_rule: str = "claims"
     #: Wheel rims are commanded to at most (1 - margin) * max_speed: contact dynamics were
     #: measured to carry the body up to 1 % past its rims (docs/model.md).
     speed_margin: float = 0.02
+    #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
+    message_memory: float = 1.0
+    #: rounds the convergecast count must hold still before a leader uses it (it swings
+    #: while the spanning tree rearranges)
+    count_settle_rounds: int = 10
+    #: s, a child counts toward its parent's subtree only if heard this recently
+    count_memory: float = 0.25
 
 
 class SwarmController:
-    """EH-GRN controllers of N robots: upper layer on organising robots, lower layer on all."""
+    """EH-GRN controllers of N robots: upper layer on leading robots, lower layer on all."""
 
     def __init__(
         self,
@@ -140,132 +93,283 @@ class SwarmController:
         requirement: PatternRequirement | None = None,
         upper_options: UpperLayerOptions | None = None,
         lower_options: LowerLayerOptions | None = None,
+        target_count: int = 1,
+        obstacle_count: int = 0,
     ) -> None:
+        if settings.slot_rule not in SLOT_RULES:
+            raise ValueError(f"slot_rule must be one of {SLOT_RULES}, got {settings.slot_rule!r}")
         self.robot_count = robot_count
         self.genome = genome
         self.settings = settings
         self.requirement = requirement or PatternRequirement()
-        self.upper_options = upper_options or UpperLayerOptions()
+        # Slots of one pattern stay r_n apart: the neighbour term and the pull agree there.
+        self.upper_options = replace(
+            upper_options or UpperLayerOptions(), slot_spacing=settings.neighbourhood_radius
+        )
         self.lower_options = lower_options or LowerLayerOptions()
+        self.target_count, self.obstacle_count = target_count, obstacle_count
         self.reset(np.random.default_rng(0))
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Forget every pattern and internal state. ``rng`` is kept for stochastic variants."""
+        """Forget every pattern, message and internal state. ``rng`` is kept for stochastic
+        variants."""
         self.rng = rng
         count = self.robot_count
         self.internal_state = np.zeros((count, 2))
+        self.positions = np.zeros((count, 2))
         self.pattern_of = np.full(count, NO_PATTERN, dtype=np.int64)
-        self.rank = np.full(count, -1.0)
-        self.assigned_pattern = np.full(count, NO_PATTERN, dtype=np.int64)
-        self.assigned_slot = np.zeros(count, dtype=np.int64)
+        self.pattern_stamp = np.full(count, -np.inf)
+        self.claim = np.full(count, UNCLAIMED, dtype=np.int64)
+        self.claim_distance = np.full(count, np.inf)
+        self.swap_with = np.full(count, NOBODY, dtype=np.int64)
         self.organising = np.zeros(count, dtype=bool)
         self.steering_to = np.full((count, 2), np.nan)
+        self.target_stamps = np.full((count, self.target_count), -np.inf)
+        self.target_estimates = np.zeros((count, self.target_count, 2))
+        self.obstacle_stamps = np.full((count, self.obstacle_count), -np.inf)
+        self.obstacle_estimates = np.zeros((count, self.obstacle_count, 2))
+        self.election = Election.start(count)
+        self.subtree = np.ones(count)
+        self.robot_count_estimate = np.zeros(count)  # 0: not settled yet
+        self._steady_rounds = np.zeros(count, dtype=np.int64)
+        self.memory = NeighbourMemory(
+            count,
+            self.settings.message_memory,
+            (
+                "parent",
+                "leader",
+                "subtree",
+                "claim",
+                "claim_distance",
+                "swap_with",
+                "organising",
+                "position",
+            ),
+        )
         self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
+        self.pattern_leader: dict[int, int] = {}
         self._next_pattern = 0
         self.regenerations = 0
+        self.generations = 0
         self._cache: dict[bytes, int] = {}
-        self._slot_table = _slot_table({})
-        self._assigned_counts: dict[int, int] = {}
+        self._clusters = ClusterCache()
+        self._listened_at: float | None = None
+
+    # Messages ----------------------------------------------------------------------------
+    def _listen(self, sensing: Sensing) -> None:
+        """One message round: own sightings, then what arrived (one hop)."""
+        now, active = sensing.time, sensing.active
+        self._listened_at = now
+        self._make_room(sensing.targets.count, sensing.obstacles.count)
+        self.positions = sensing.positions
+        self._see(sensing.targets, self.target_stamps, self.target_estimates, now)
+        self._see(sensing.obstacles, self.obstacle_stamps, self.obstacle_estimates, now)
+        inbox = sensing.inbox
+        merge_sightings(
+            self.target_stamps, self.target_estimates, inbox, "target_stamp", "target_position"
+        )
+        merge_sightings(
+            self.obstacle_stamps,
+            self.obstacle_estimates,
+            inbox,
+            "obstacle_stamp",
+            "obstacle_position",
+        )
+        self.organising = active & np.isin(np.arange(self.robot_count), sensing.targets.observers)
+        self.election.step(inbox, self.organising, active, now, self.settings.message_memory)
+        self.memory.update(inbox, now)
+        if not active.all():
+            self.memory.forget(~active)
+        subtree = subtree_counts(
+            self.memory, self.election.leader, active, now, self.settings.count_memory
+        )
+        steady = subtree == self.subtree
+        self._steady_rounds = np.where(steady, self._steady_rounds + 1, 0)
+        self.subtree = subtree
+        settled = self._steady_rounds >= self.settings.count_settle_rounds
+        self.robot_count_estimate[settled] = subtree[settled]
+        self._adopt_patterns(inbox, active)
+
+    def _make_room(self, targets: int, obstacles: int) -> None:
+        """Grow the sightings tables if the world holds more targets or obstacles than the
+        controller was built for."""
+        count = self.robot_count
+        if targets > self.target_count:
+            extra = targets - self.target_count
+            self.target_stamps = np.hstack([self.target_stamps, np.full((count, extra), -np.inf)])
+            self.target_estimates = np.hstack([self.target_estimates, np.zeros((count, extra, 2))])
+            self.target_count = targets
+        if obstacles > self.obstacle_count:
+            extra = obstacles - self.obstacle_count
+            self.obstacle_stamps = np.hstack(
+                [self.obstacle_stamps, np.full((count, extra), -np.inf)]
+            )
+            self.obstacle_estimates = np.hstack(
+                [self.obstacle_estimates, np.zeros((count, extra, 2))]
+            )
+            self.obstacle_count = obstacles
+
+    @staticmethod
+    def _see(detections: Detections, stamps: NDArray, estimates: NDArray, now: float) -> None:
+        if len(detections):
+            stamps[detections.observers, detections.items] = now
+            estimates[detections.observers, detections.items] = detections.positions
+
+    def _adopt_patterns(self, inbox: Inbox, active: NDArray[np.bool_]) -> None:
+        """Each robot takes the newest pattern version among its own and those it heard
+        (ties: the smaller leader id); its claim moves to the new pattern's nearest slot."""
+        if len(inbox) == 0:
+            return
+        offered = inbox.fields["pattern"]
+        # a version still in flight after every robot moved past it is outdated: dropped
+        known = np.isin(offered, np.fromiter(self.patterns, dtype=np.int64))
+        heard = known & active[inbox.receivers]
+        if not heard.any():
+            return
+        receivers, offered = inbox.receivers[heard], offered[heard]
+        stamps = inbox.fields["pattern_stamp"][heard]
+        leaders = np.array([self.pattern_leader[int(i)] for i in offered], dtype=np.int64)
+        best = first_per_group(receivers, -stamps, leaders)
+        receivers, offered, stamps = receivers[best], offered[best], stamps[best]
+        newer = stamps > self.pattern_stamp[receivers]
+        self._hold(receivers[newer], offered[newer], stamps[newer])
+
+    def _hold(self, robots: NDArray[np.int64], patterns: NDArray[np.int64], stamps) -> None:
+        """``robots`` take pattern copies ``patterns``; a robot keeps its claim until then,
+        and carries it to the new copy's slot nearest the old one (issue 9, item 5)."""
+        changed = self.pattern_of[robots] != patterns
+        for index in np.unique(patterns[changed]):
+            movers = robots[changed & (patterns == index)]
+            slots = self.patterns[int(index)].slots
+            if len(slots) == 0:
+                self.claim[movers] = UNCLAIMED
+                continue
+            old = self._claimed_points(movers)
+            anchor = np.where(np.isfinite(old), old, self.positions[movers])
+            _, nearest = cKDTree(slots).query(anchor)
+            self.claim[movers] = nearest
+            self.claim_distance[movers] = np.linalg.norm(
+                self.positions[movers] - slots[nearest], axis=1
+            )
+        self.pattern_of[robots] = patterns
+        self.pattern_stamp[robots] = stamps
+
+    def _claimed_points(self, robots: NDArray[np.int64]) -> NDArray:
+        points = np.full((len(robots), 2), np.nan)
+        for index in np.unique(self.pattern_of[robots]):
+            if index < 0:
+                continue
+            pick = (self.pattern_of[robots] == index) & (self.claim[robots] >= 0)
+            slots = self.patterns[int(index)].slots
+            if len(slots):
+                points[pick] = slots[np.minimum(self.claim[robots[pick]], len(slots) - 1)]
+        return points
+
+    def outbox(self) -> dict[str, NDArray]:
+        """Every robot's broadcast for this round (one bounded row per robot)."""
+        claim = self._claimed_points(np.arange(self.robot_count))
+        return {
+            "position": self.positions.copy(),
+            "organising": self.organising.copy(),
+            "target_stamp": self.target_stamps.copy(),
+            "target_position": self.target_estimates.copy(),
+            "obstacle_stamp": self.obstacle_stamps.copy(),
+            "obstacle_position": self.obstacle_estimates.copy(),
+            "leader": self.election.leader.copy(),
+            "leader_stamp": self.election.stamp.copy(),
+            "hop": self.election.hop.copy(),
+            "parent": self.election.parent.copy(),
+            "subtree": self.subtree.copy(),
+            "pattern": self.pattern_of.copy(),
+            "pattern_stamp": self.pattern_stamp.copy(),
+            "claim": claim,
+            "claim_distance": np.where(np.isfinite(claim[:, 0]), self.claim_distance, np.inf),
+            "swap_with": self.swap_with.copy(),
+        }
 
     # Upper layer -------------------------------------------------------------------------
     def update_patterns(self, sensing: Sensing) -> None:
-        """Each organising robot regenerates the pattern from what its radio component knows.
-
-        Sightings of targets and obstacles and the number of working robots flood through
-        the radio graph, so every robot of a connected component ends with the same inputs
-        (their converged value is taken here); the organising robots of a component then
-        share one computation, whose result would be identical for each. Components come
-        from the radio edge list (O(N + E)); each component's sightings from the pair lists.
-        """
+        """Each leading robot (an organiser that heard of no organiser with a smaller id)
+        regenerates the pattern from what it knows: its fresh sightings and its subtree's
+        robot count. Other robots receive it hop by hop."""
+        self._listen(sensing)
         self.regenerations += 1
-        count = self.robot_count
-        active = sensing.active
-        sights = sensing.target_pairs
-        self.organising = active & (np.bincount(sights[:, 0], minlength=count) > 0)
-        obstacle_sights = sensing.obstacle_pairs
-        if not self.settings.obstacles_in_upper_layer:
-            obstacle_sights = obstacle_sights[:0]
-        component = radio_components(sensing.radio_pairs, active)
-        labels = np.unique(component[self.organising])
-        if len(labels) == 0:
-            self._forget_unheld()
-            return
-        members_of = _groups(component, labels)
-        targets_of = _groups_of_pairs(component, sights, labels, active)
-        obstacles_of = _groups_of_pairs(component, obstacle_sights, labels, active)
-        self._assigned_counts = _counts(self.assigned_pattern)
-        for members, targets_known, obstacles_known in zip(
-            members_of, targets_of, obstacles_of, strict=True
-        ):
+        self._regenerate(self._leaders())
+
+    def _leaders(self) -> NDArray[np.int64]:
+        """Organisers that heard of no organiser with a smaller id and know the count."""
+        return np.flatnonzero(
+            self.organising
+            & (self.election.leader == np.arange(self.robot_count))
+            & (self.robot_count_estimate > 0)
+        )
+
+    def _regenerate(self, leaders: NDArray[np.int64]) -> None:
+        now = self._listened_at
+        fresh = now - self.settings.message_memory - 1e-9
+        for robot in leaders:
+            targets_known = self.target_stamps[robot] >= fresh
+            obstacles_known = self.obstacle_stamps[robot] >= fresh
+            if not self.settings.obstacles_in_upper_layer:
+                obstacles_known[:] = False
             index = self._pattern_index(
-                sensing.target_positions[targets_known],
-                sensing.obstacle_positions[obstacles_known],
-                len(members),
-                targets_known,
+                self.target_estimates[robot, targets_known],
+                self.obstacle_estimates[robot, obstacles_known],
+                int(round(self.robot_count_estimate[robot])),
+                np.flatnonzero(targets_known),
+                int(robot),
             )
-            organisers = members[self.organising[members]]
-            self.pattern_of[organisers] = index
-            self._assign(members, index, sensing.positions)
-            self.rank[organisers] = (
-                self.regenerations * 1000.0 + len(targets_known) + len(obstacles_known)
-            )
+            self._hold(np.array([robot]), np.array([index]), np.array([now]))
         self._forget_unheld()
 
     def _forget_unheld(self) -> None:
         """Drop patterns no robot holds any more, so a long run keeps only what is in use."""
-        held = np.concatenate([self.pattern_of, self.assigned_pattern])
-        live = set(np.unique(held[held >= 0]).tolist())
+        live = set(np.unique(self.pattern_of[self.pattern_of >= 0]).tolist())
         for index in [index for index in self.patterns if index not in live]:
             del self.patterns[index]
             del self.pattern_targets[index]
+            del self.pattern_leader[index]
         self._cache = {key: index for key, index in self._cache.items() if index in live}
-        self._slot_table = _slot_table(self.patterns)
-
-    def _assign(self, members: NDArray[np.int64], index: int, positions: NDArray) -> None:
-        """The organisers know every member's position from the component's messages; they
-        give each member a slot, minimising the total squared distance (Hungarian method).
-        The assignment stands while the pattern and the group stay the same. Groups larger
-        than ``assignment_limit`` get none (their robots take their nearest slot, Eq. 20):
-        the solve is O(n^3)."""
-        slots = self.patterns[index].slots
-        counts = self._assigned_counts
-        unchanged = np.all(self.assigned_pattern[members] == index) and (
-            counts.get(index, 0) == len(members)
-        )
-        if len(slots) == 0 or unchanged or len(members) > self.settings.assignment_limit:
-            return
-        rows, columns = assign_slots(positions[members], slots)
-        chosen = members[rows]
-        previous, numbers = np.unique(self.assigned_pattern[chosen], return_counts=True)
-        for held, number in zip(previous.tolist(), numbers.tolist(), strict=True):
-            counts[held] = counts.get(held, 0) - number
-        counts[index] = counts.get(index, 0) + len(chosen)
-        self.assigned_pattern[chosen] = index
-        self.assigned_slot[chosen] = columns
 
     def _pattern_index(
-        self, targets: NDArray, obstacles: NDArray, swarm_size: int, target_ids: NDArray
+        self,
+        targets: NDArray,
+        obstacles: NDArray,
+        swarm_size: int,
+        target_ids: NDArray,
+        leader: int,
     ) -> int:
-        key = np.concatenate([targets.ravel(), [np.nan], obstacles.ravel(), [swarm_size]]).tobytes()
+        key = np.concatenate(
+            [targets.ravel(), [np.nan], obstacles.ravel(), [swarm_size, leader]]
+        ).tobytes()
         if key not in self._cache:
             index = self._next_pattern
             self._next_pattern += 1
+            self.generations += 1
             field = generate_patterns(
-                targets, obstacles, self.genome, swarm_size, self.upper_options, self.requirement
+                targets,
+                obstacles,
+                self.genome,
+                swarm_size,
+                self.upper_options,
+                self.requirement,
+                cache=self._clusters,
             )
             self.patterns[index] = field
             self.pattern_targets[index] = [
                 tuple(target_ids[p.targets].tolist()) for p in field.patterns
             ]
+            self.pattern_leader[index] = leader
             self._cache[key] = index
         return self._cache[key]
 
     def held_patterns(self) -> list[Pattern]:
-        """Every distinct pattern the working swarm holds: those of all its radio components,
-        a pattern enclosing the same targets as another counted once (for observers)."""
+        """Every distinct pattern the working swarm holds, newest version first; a pattern
+        enclosing the same targets as another counted once (for observers)."""
         seen: dict[tuple, Pattern] = {}
-        for index in np.unique(self.pattern_of[self.pattern_of >= 0]):
+        held = np.unique(self.pattern_of[self.pattern_of >= 0])
+        for index in sorted(held.tolist(), reverse=True):
             for pattern, targets in zip(
                 self.patterns[index].patterns, self.pattern_targets[index], strict=True
             ):
@@ -283,7 +387,12 @@ class SwarmController:
     # Lower layer -------------------------------------------------------------------------
     def control_step(self, sensing: Sensing) -> tuple[NDArray, NDArray]:
         """Wheel angular speeds (rad/s) for every robot, left and right."""
-        self._relay_patterns(sensing)
+        if sensing.time != self._listened_at:
+            self._listen(sensing)
+            waiting = self._leaders()
+            waiting = waiting[self.pattern_of[waiting] < 0]
+            if len(waiting):  # a new leader does not wait for the upper-layer tick
+                self._regenerate(waiting)
         self._assign_slots(sensing)
         diffused = self._diffusion(sensing)
         velocity, self.internal_state = grn_step(
@@ -307,147 +416,80 @@ class SwarmController:
         right[~sensing.active] = 0.0
         return left, right
 
-    def _relay_patterns(self, sensing: Sensing) -> None:
-        """One hop: each robot takes the best-ranked pattern among itself and its neighbours
-        (the message carries the slots and the organisers' slot assignment); among equally
-        ranked neighbours, the lowest-numbered. A segment maximum over the radio edges."""
-        working = self.rank[sensing.active]
-        if len(working) == 0 or np.all(working == working[0]):
-            return
-        receivers, senders = sensing.radio_pairs.T
-        offered = self.rank[senders]
-        best = np.full(self.robot_count, -np.inf)
-        np.maximum.at(best, receivers, offered)
-        top = np.flatnonzero(offered == best[receivers])
-        robots, first = np.unique(receivers[top], return_index=True)
-        source = senders[top[first]]
-        better = (best[robots] > self.rank[robots]) & sensing.active[robots]
-        robots, source = robots[better], source[better]
-        self.pattern_of[robots] = self.pattern_of[source]
-        self.rank[robots] = self.rank[source]
-
     def _assign_slots(self, sensing: Sensing) -> None:
-        """Each robot steers to the slot its pattern's message assigns it; a robot the message
-        has no slot for (or every robot, under ``slot_rule = "nearest"``) takes its nearest
-        slot (Eq. 20). One gather from every held pattern's slots, laid end to end."""
+        """Each robot steers to the slot it claims on the pattern copy it holds."""
         self.steering_to[:] = np.nan
         holding = (self.pattern_of >= 0) & sensing.active
-        assigned = holding & (self.assigned_pattern == self.pattern_of)
-        if self.settings.slot_rule != "assignment":
-            assigned[:] = False
-        ids, starts, counts, slots = self._slot_table
-        row = np.searchsorted(ids, self.pattern_of)
-        row = np.minimum(row, len(ids) - 1) if len(ids) else row
-        given = assigned & (counts[row] > 0) if len(ids) else assigned
-        self.steering_to[given] = slots[starts[row[given]] + self.assigned_slot[given]]
-        left = holding & ~assigned
-        for index in np.unique(self.pattern_of[left]):
-            pattern_slots = self.patterns[index].slots
-            if len(pattern_slots) == 0:
+        rule = self.settings.slot_rule
+        heard = self._heard_claims() if rule == "claims" else None
+        for index in np.unique(self.pattern_of[holding]):
+            slots = self.patterns[int(index)].slots
+            group = np.flatnonzero(holding & (self.pattern_of == index))
+            if len(slots) == 0:
                 continue
-            group = left & (self.pattern_of == index)
-            self.steering_to[group] = pattern_slots[
-                nearest_slots(sensing.positions[group], pattern_slots)
-            ]
+            if rule == "claims":
+                claims, self.swap_with[group] = claim_slots(
+                    sensing.positions, group, self.claim[group], slots, heard, self.swap_with[group]
+                )
+            elif rule == "assignment":
+                claims = _central_assignment(sensing.positions[group], slots)
+            else:
+                _, claims = cKDTree(slots).query(sensing.positions[group])
+            self.claim[group] = claims
+            given = claims >= 0
+            self.steering_to[group[given]] = slots[claims[given]]
+            self.claim_distance[group] = np.linalg.norm(
+                sensing.positions[group] - slots[np.maximum(claims, 0)], axis=1
+            )
         self._follow_organisers(sensing)
 
-    def _follow_organisers(self, sensing: Sensing) -> None:
-        """Robots without a pattern head for the mean position of the organising robots they
-        hear, if any (sums over the radio edges)."""
-        if np.all(self.pattern_of[sensing.active] >= 0):
-            return
-        receivers, senders = sensing.radio_pairs.T
-        leading = self.organising[senders]
-        receivers, senders = receivers[leading], senders[leading]
-        count = self.robot_count
-        heard = np.bincount(receivers, minlength=count)
-        lost = sensing.active & (self.pattern_of < 0) & (heard > 0)
-        if not lost.any():
-            return
-        sums = np.column_stack(
-            [
-                np.bincount(receivers, weights=sensing.positions[senders, axis], minlength=count)
-                for axis in (0, 1)
-            ]
+    def _heard_claims(self) -> NeighbourClaims:
+        memory = self.memory
+        if len(memory) == 0:
+            none = np.zeros(0, dtype=np.int64)
+            return NeighbourClaims(
+                none, none, np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)), none
+            )
+        return NeighbourClaims(
+            memory.receivers,
+            memory.senders,
+            memory.values["claim"],
+            memory.values["claim_distance"],
+            memory.values["position"],
+            memory.values["swap_with"],
         )
-        self.steering_to[lost] = sums[lost] / heard[lost, None]
+
+    def _follow_organisers(self, sensing: Sensing) -> None:
+        """Robots without a pattern head for the organising robots they heard of lately."""
+        lost = sensing.active & (self.pattern_of < 0)
+        if not lost.any() or len(self.memory) == 0:
+            return
+        memory = self.memory
+        leads = memory.values["organising"] & lost[memory.receivers]
+        receivers = memory.receivers[leads]
+        heard = np.bincount(receivers, minlength=self.robot_count)
+        total = np.zeros((self.robot_count, 2))
+        np.add.at(total, receivers, memory.values["position"][leads])
+        follow = heard > 0
+        self.steering_to[follow] = total[follow] / heard[follow, None]
 
     def _diffusion(self, sensing: Sensing) -> NDArray:
-        """D of Eqs. 15-16 over robots and obstacles within r_n (obstacles by their surface):
-        robots heard by radio, stopped robots, and sensed obstacles. O(pairs)."""
+        """D of Eqs. 15-16 over the robots and obstacles each robot senses within r_n
+        (obstacles by their surface), from its own estimates."""
         reach = self.settings.neighbourhood_radius
-        count = self.robot_count
-        near = sensing.neighbour_pairs[sensing.neighbour_distances < reach]
-        heard = _contains(sensing.radio_pairs, near, count)
-        robot_pairs = near[heard | ~sensing.active[near[:, 1]]]
-        gaps = sensing.obstacle_distances - sensing.obstacle_radii[sensing.obstacle_pairs[:, 1]]
-        obstacle_pairs = sensing.obstacle_pairs[gaps < reach]
-        receivers = np.concatenate([robot_pairs[:, 0], obstacle_pairs[:, 0]])
-        sources = np.concatenate(
-            [
-                sensing.positions[robot_pairs[:, 1]],
-                sensing.obstacle_positions[obstacle_pairs[:, 1]],
-            ]
-        )
-        order = np.argsort(receivers, kind="stable")
-        return diffusion(sensing.positions, receivers[order], sources[order])
+        positions = sensing.positions
+        robots, obstacles = sensing.neighbours, sensing.obstacles
+        gaps = np.linalg.norm(obstacles.positions - positions[obstacles.observers], axis=1)
+        near = gaps - sensing.obstacle_radii[obstacles.items] < reach
+        observers = np.concatenate([robots.observers, obstacles.observers[near]])
+        sources = np.vstack([robots.positions, obstacles.positions[near]])
+        return diffusion(positions, observers, sources)
 
 
-def radio_components(radio_pairs: NDArray[np.int64], active: NDArray[np.bool_]) -> NDArray:
-    """Connected component of every robot in the radio graph (O(N + E)); -1 when stopped."""
-    count = len(active)
-    graph = csr_matrix(
-        (np.ones(len(radio_pairs), dtype=bool), (radio_pairs[:, 0], radio_pairs[:, 1])),
-        shape=(count, count),
-    )
-    _, component = connected_components(graph, directed=False)
-    return np.where(active, component, -1)
-
-
-def assign_slots(positions: NDArray, slots: NDArray) -> tuple[NDArray, NDArray]:
-    """Slot of each robot minimising the total squared distance (Hungarian method, O(n^3)):
-    robot rows and slot columns, as ``scipy.optimize.linear_sum_assignment`` gives them.
-    The one central solve of the controller; callers bound its size."""
+def _central_assignment(positions: NDArray, slots: NDArray) -> NDArray[np.int64]:
+    """The central comparison: one solve minimising the total squared distance (O(N^3))."""
     costs = np.sum((positions[:, None, :] - slots[None]) ** 2, axis=2)
-    return linear_sum_assignment(costs)
-
-
-def _groups(component: NDArray, labels: NDArray) -> list[NDArray[np.int64]]:
-    """The robots of each labelled component, in index order (one stable sort)."""
-    order = np.argsort(component, kind="stable")
-    bounds = np.searchsorted(component[order], np.concatenate([labels, labels + 1]))
-    return [order[a:b] for a, b in zip(bounds[: len(labels)], bounds[len(labels) :], strict=True)]
-
-
-def _groups_of_pairs(
-    component: NDArray, pairs: NDArray[np.int64], labels: NDArray, active: NDArray[np.bool_]
-) -> list[NDArray[np.int64]]:
-    """The sorted distinct second members of ``pairs`` whose robot is in each component."""
-    working = pairs[active[pairs[:, 0]]]
-    keyed = np.unique(np.column_stack([component[working[:, 0]], working[:, 1]]), axis=0)
-    bounds = np.searchsorted(keyed[:, 0], np.concatenate([labels, labels + 1]))
-    return [
-        keyed[a:b, 1] for a, b in zip(bounds[: len(labels)], bounds[len(labels) :], strict=True)
-    ]
-
-
-def _counts(assigned: NDArray[np.int64]) -> dict[int, int]:
-    held, counts = np.unique(assigned[assigned >= 0], return_counts=True)
-    return dict(zip(held.tolist(), counts.tolist(), strict=True))
-
-
-def _slot_table(patterns: dict[int, PatternField]):
-    """Every held pattern's slots laid end to end: ids (sorted), starts, counts, slots."""
-    ids = np.array(sorted(patterns), dtype=np.int64)
-    counts = np.array([len(patterns[i].slots) for i in ids], dtype=np.int64)
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
-    slots = np.vstack([patterns[i].slots.reshape(-1, 2) for i in ids]) if len(ids) else None
-    return ids, starts, counts, slots if slots is not None else np.zeros((0, 2))
-
-
-def _contains(sorted_pairs: NDArray[np.int64], pairs: NDArray[np.int64], count: int) -> NDArray:
-    """Which of ``pairs`` occur in ``sorted_pairs`` (sorted by first, then second column)."""
-    keys = sorted_pairs[:, 0] * count + sorted_pairs[:, 1]
-    wanted = pairs[:, 0] * count + pairs[:, 1]
-    at = np.minimum(np.searchsorted(keys, wanted), max(len(keys) - 1, 0))
-    return (keys[at] == wanted) if len(keys) else np.zeros(len(pairs), dtype=bool)
+    rows, columns = linear_sum_assignment(costs)
+    claims = np.full(len(positions), UNCLAIMED, dtype=np.int64)
+    claims[rows] = columns
+    return claims

@@ -35,18 +35,17 @@ def sigmoid_shape(z: NDArray, alpha: float) -> NDArray:
     return -np.tanh(0.5 * alpha * z)
 
 
-def diffusion(positions: NDArray, receivers: NDArray[np.int64], sources: NDArray) -> NDArray:
+def diffusion(positions: NDArray, observers: NDArray[np.int64], sources: NDArray) -> NDArray:
     """Eqs. 15-16: the sum of unit vectors pointing away from each neighbour within r_n.
 
-    ``positions`` (N, 2) m; one entry per (robot, neighbour) pair: ``receivers`` (E,) the
-    robot, ``sources`` (E, 2) m the neighbour's position (a robot or an obstacle). O(E);
-    each robot's terms are summed in the order its pairs come.
+    ``positions`` (N, 2) m; pair k says robot ``observers[k]`` has a neighbour (robot or
+    obstacle) at ``sources[k]`` (m), already within r_n. Only these pairs are computed.
     """
-    offsets = positions[receivers] - sources
+    offsets = positions[observers] - sources
     distances = np.hypot(offsets[:, 0], offsets[:, 1])
     apart = distances > 1e-9
     pushed = np.zeros_like(positions, dtype=float)
-    np.add.at(pushed, receivers[apart], offsets[apart] / distances[apart, None])
+    np.add.at(pushed, observers[apart], offsets[apart] / distances[apart, None])
     return pushed
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ehgrn.metrics import MetricSample, compute_metrics
 from ehgrn.samples import Sample
 
@@ -18,6 +20,12 @@ def metric_row(sample: Sample) -> MetricSample:
         new_robot_contacts=sample.new_robot_contacts,
         max_speed_since_last=sample.max_speed_since_last,
         min_clearance_since_last=sample.min_clearance_since_last,
+        pattern_slots=(
+            # rounded as the log keeps them, so that log and run metrics agree
+            tuple(np.round(p.slots, 4) for p in sample.curves)
+            if sample.curves is not None
+            else None
+        ),
     )
 
 
@@ -34,12 +42,16 @@ class MetricsObserver:
 
     def finish(self, simulation) -> None:
         scene = simulation.scene
+        if not self.rows:
+            return
+        complete = simulation.time >= scene.duration - 0.5 / scene.rates.control
         self.metrics = compute_metrics(
             self.rows,
             scene.name,
-            scene.duration,
+            scene.duration if complete else self.rows[-1].time,
             scene.requirement.d_min,
             scene.requirement.d_max,
             bool(scene.obstacles),
             getattr(simulation, "wall_time", None),
+            complete=complete,
         )

@@ -12,17 +12,16 @@ from __future__ import annotations
 
 from copy import deepcopy as copy_element
 from dataclasses import dataclass
-from importlib import resources
-from pathlib import Path
 from xml.etree import ElementTree
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.model_files import models_dir
 from ehgrn.scene import Scene
 
-MODELS = Path(str(resources.files("ehgrn") / "models"))  # the repository's models/, packaged
+MODELS = models_dir()  # the repository's models/ (one copy; packaged by setup.py)
 ROBOT_FILE = MODELS / "epuck.xml"
 WHEEL_RADIUS = 0.0205  # m
 AXLE_LENGTH = 0.053  # m, wheel separation
