@@ -216,3 +216,49 @@ def test_obstacles_move_along_their_paths_and_static_ones_stay():
     assert scene.obstacle_positions(9.0).tolist() == [[8.0, 4.0], [-2.0, 1.0]]
     assert scene.obstacle_radii.tolist() == [0.3, 0.5]
     assert parse_scene(MINIMAL_SCENE).obstacle_positions(0.0).shape == (0, 2)
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "problem"),
+    [
+        (lambda t: t + "colour = 3\n", "targets[0].colour", "is not a known key"),
+        (
+            lambda t: t.replace("position = [0.0, 0.0]", ""),
+            "targets[0].position",
+            "give exactly one of position = [x, y] or path = [[t, x, y], ...]",
+        ),
+        (
+            lambda t: t.replace(
+                "position = [0.0, 0.0]", "path = [[1.0, 0.0, 0.0], [1.0, 2.0, 0.0]]"
+            ),
+            "targets[0].path",
+            "times must be strictly increasing",
+        ),
+        (
+            lambda t: t.replace("spawn = { center = [0.0, -6.0], radius = 1.0 }", "positions = 3"),
+            "swarm.positions",
+            "must be a list of at least 1 rows of 3 numbers",
+        ),
+        (
+            lambda t: t.replace("spawn = { center = [0.0, -6.0], radius = 1.0 }", "positions = []"),
+            "swarm.positions",
+            "must be a list of at least 1 rows of 3 numbers",
+        ),
+        (
+            lambda t: t.replace("center = [0.0, -6.0], ", ""),
+            "swarm.spawn.center",
+            "is required",
+        ),
+    ],
+)
+def test_validation_messages_are_exact(edit, field, problem):
+    with pytest.raises(InputError) as caught:
+        parse_scene(edit(MINIMAL_SCENE), "bad.toml")
+    assert caught.value.field == field and caught.value.problem == problem
+
+
+def test_a_path_may_step_by_less_than_a_second():
+    scene = parse_scene(
+        MINIMAL_SCENE.replace("position = [0.0, 0.0]", "path = [[0.0, 0.0, 0.0], [0.5, 1.0, 0.0]]")
+    )
+    assert scene.target_positions(0.25).tolist() == [[0.5, 0.0]]
