@@ -254,3 +254,20 @@ def test_organisers_assign_slots_with_the_least_total_squared_distance(monkeypat
     controller.update_patterns(sensing)
     controller.control_step(sensing)
     assert controller.steering_to.tolist() == [[0.0, 2.0], [1.5, 0.0], [2.5, 0.0]]
+
+
+def test_each_robot_is_pulled_toward_its_own_slot_and_a_slotless_one_is_not():
+    """Three robots in one call: slots 0.05 m east of robot 0 and 0.05 m south of robot 1,
+    none for robot 2 (NaN). Eq. 13 with P = 0: dG/dt = -a (G - C)."""
+    options = LowerLayerOptions()
+    positions = np.array([[2.0, 1.0], [-3.0, 4.0], [7.0, 7.0]])
+    slots = np.array([[2.05, 1.0], [-3.0, 3.95], [np.nan, np.nan]])
+    velocity, _ = grn_step(positions, np.zeros((3, 2)), slots, np.zeros((3, 2)), options, 0.05)
+    assert velocity[0] == pytest.approx([options.a * 0.05, 0.0])
+    assert velocity[1] == pytest.approx([0.0, -options.a * 0.05])
+    assert velocity[2] == pytest.approx([0.0, 0.0])
+
+
+def test_diffusion_of_integer_positions_is_still_a_unit_push():
+    pushed = diffusion(np.array([[0, 0]]), np.array([[1, 1]]), np.array([[True]]))
+    assert pushed == pytest.approx([[-np.sqrt(0.5), -np.sqrt(0.5)]])
