@@ -54,3 +54,19 @@ def test_protein_field_peaks_at_its_sources_and_stays_in_unit_range():
     field = protein_field(cells, [[0.0, 0.0], [0.0, 0.0]], 1.4)
     assert field[0] == 1.0 and 0 < field[2] < field[1] < 1.0
     assert np.all(protein_field(cells, np.zeros((0, 2)), 1.4) == 0)
+
+
+def test_the_ode_is_integrated_at_second_order():
+    """Explicit midpoint steps: halving the step cuts the error about four times (an Euler
+    step, or a wrong half step, only about two). Errors at t = 1 against a step of 1/160."""
+    target_protein, obstacle_protein = _proteins()
+    genome = preset("paper")
+    arguments = (target_protein, obstacle_protein, genome.theta, genome.regulation, genome.logic)
+
+    def after_one(step):
+        return morphogen_ode(*arguments, 6.0, duration=1.0, time_step=step)
+
+    finest = after_one(1 / 160)
+    coarse, fine = (np.max(np.abs(after_one(step) - finest)) for step in (1 / 10, 1 / 20))
+    assert coarse > 1e-8
+    assert 3.5 < coarse / fine < 6.0
