@@ -60,6 +60,8 @@ class Profile:
     sensing_range: float  # m
     comm_range: float  # m
     noise: Noise
+    #: wheel rims are commanded to at most (1 - margin) x the cap (docs/model.md, realism)
+    speed_margin: float = 0.02
 
 
 #: "paper": the paper's idealised robots. "epuck": a real e-puck (values sourced in
@@ -72,6 +74,7 @@ PROFILES = {
         sensing_range=0.8,
         comm_range=0.8,
         noise=Noise(localisation=0.01, heading=0.02, sensing=0.02, packet_loss=0.1, latency=0.05),
+        speed_margin=0.05,
     ),
 }
 

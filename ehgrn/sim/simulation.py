@@ -24,7 +24,7 @@ from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
 from ehgrn.lower.grn import LowerLayerOptions
 from ehgrn.lower.messages import Detections
 from ehgrn.samples import Sample
-from ehgrn.scene import Scene
+from ehgrn.scene import PROFILES, Scene
 from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build_arena, spawn_poses
 from ehgrn.sim.radio import Radio, latency_rounds
 from ehgrn.sim.sensors import Estimate, Sensors
@@ -113,6 +113,7 @@ class Simulation:
                 wheel_radius=WHEEL_RADIUS,
                 obstacles_in_upper_layer=scene.obstacles_in_upper_layer,
                 slot_rule=scene.slot_rule,
+                speed_margin=PROFILES[scene.profile].speed_margin,
             ),
             scene.requirement,
             upper_options,
