@@ -68,7 +68,8 @@ def claim_slots(
     local = np.full(len(positions), -1, dtype=np.int64)
     local[robots] = np.arange(len(robots))
     mine = positions[robots]
-    blocked_keys, claimed_keys = _blocked(positions, local, slots, tree, heard)
+    tolerance = 0.5 * _spacing(slots, tree)  # a claim this near a slot is a claim on it
+    blocked_keys, claimed_keys = _blocked(positions, local, slots, tree, heard, tolerance)
     k = min(count, candidates)
     best, _ = _choose(mine, tree, claimed_keys, k, fallback=False)
     taken = best < 0  # every slot is claimed: dispute one claimed from farther
@@ -80,7 +81,9 @@ def claim_slots(
     claims = np.where(keep, held_slot, best).astype(np.int64)
     if previous is None:
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
-    return _swap(positions, robots, local, claims, keep, previous, slots, tree, heard, swap_gain)
+    return _swap(
+        positions, robots, local, claims, keep, previous, slots, tree, heard, swap_gain, tolerance
+    )
 
 
 UNPROPOSED = -1
@@ -97,6 +100,7 @@ def _swap(
     tree: cKDTree,
     heard: NeighbourClaims,
     gain: float,
+    tolerance: float,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     proposals = np.full(len(robots), UNPROPOSED, dtype=np.int64)
     mine = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.points), axis=1)
@@ -109,7 +113,7 @@ def _swap(
     points, others = heard.points[mine][keep], heard.positions[mine][keep]
     answers = heard.proposals[mine][keep]
     offset, theirs = tree.query(points)
-    same = offset <= 0.5 * _spacing(slots, tree)
+    same = offset <= tolerance
     receivers, senders, row, theirs, others, answers = (
         receivers[same],
         senders[same],
@@ -154,13 +158,15 @@ def _square(offsets: NDArray) -> NDArray:
 def _choose(
     mine: NDArray, tree: cKDTree, excluded: NDArray[np.int64], k: int, fallback: bool = True
 ) -> tuple[NDArray[np.int64], NDArray]:
-    """The nearest slot not in ``excluded`` among each robot's ``k`` nearest, then among
-    all slots; if every slot is excluded, the nearest outright (``fallback``) or -1."""
+    """The nearest slot not in ``excluded`` among each robot's ``k`` nearest, then among its
+    ``4 k`` nearest (a bounded search: the cost stays O(k) per robot); if all of those are
+    excluded, the nearest outright (``fallback``) or -1."""
     best, distance = _nearest_free(mine, tree, excluded, k)
     crowded = best < 0
-    if crowded.any() and k < tree.n:
+    wider = min(tree.n, 4 * k)
+    if crowded.any() and wider > k:
         best[crowded], distance[crowded] = _nearest_free(
-            mine[crowded], tree, _rows(excluded, crowded, tree.n), tree.n
+            mine[crowded], tree, _rows(excluded, crowded, tree.n), wider
         )
     stuck = best < 0
     if fallback and stuck.any():
@@ -198,6 +204,7 @@ def _blocked(
     slots: NDArray,
     tree: cKDTree,
     heard: NeighbourClaims,
+    tolerance: float,
 ) -> NDArray[np.int64]:
     """Keys (local robot * S + slot) of the slots a nearer neighbour claims, and of the
     slots any neighbour claims."""
@@ -207,7 +214,6 @@ def _blocked(
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     receivers = heard.receivers[claimed]
     gap, slot = tree.query(heard.points[claimed])
-    tolerance = 0.5 * _spacing(slots, tree)
     same = gap <= tolerance
     receivers, slot = receivers[same], slot[same]
     theirs = heard.distances[claimed][same]
