@@ -1,0 +1,76 @@
+"""Robustness curves (issue 10): success rate and caged_fraction against packet loss,
+latency and sensing noise, from the sweeps in sweeps/robustness/.
+
+Usage: python tools/robustness_plot.py RUNS_DIR [--png docs/figures/robustness.png]
+RUNS_DIR holds one sweep output per axis (packet_loss/, latency/, sensing/). The zero point
+of every axis is the ideal run (packet_loss = 0, every other field 0). Prints the table and
+writes the figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+
+AXES = {"packet_loss": "packet loss", "latency": "latency (s)", "sensing": "sensing noise (m)"}
+
+
+def curve(folder: Path, axis: str, baseline: list[dict]) -> list[tuple[float, float, float, int]]:
+    rows = pq.read_table(folder / axis / "results.parquet").to_pylist()
+    column = f"noise.{axis}"
+    points = {0.0: baseline} if axis != "packet_loss" else {}
+    for row in rows:
+        points.setdefault(float(row[column]), []).append(row)
+    table = []
+    for value in sorted(points):
+        runs = points[value]
+        caged = [r["caged_fraction"] for r in runs if r.get("caged_fraction") is not None]
+        table.append(
+            (
+                value,
+                float(np.mean([bool(r["success"]) for r in runs])),
+                float(np.mean(caged)),
+                len(runs),
+            )
+        )
+    return table
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", type=Path)
+    parser.add_argument("--png", type=Path, default=Path("docs/figures/robustness.png"))
+    arguments = parser.parse_args()
+    loss = pq.read_table(arguments.runs / "packet_loss" / "results.parquet").to_pylist()
+    baseline = [row for row in loss if float(row["noise.packet_loss"]) == 0.0]
+    curves = {axis: curve(arguments.runs, axis, baseline) for axis in AXES}
+    print("| axis | value | success rate | caged_fraction (mean) | runs |")
+    print("|---|---|---|---|---|")
+    for axis, table in curves.items():
+        for value, success, caged, runs in table:
+            print(f"| {axis} | {value:g} | {success:.2f} | {caged:.2f} | {runs} |")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, panels = plt.subplots(1, 3, figsize=(11, 3.2), sharey=True)
+    for panel, (axis, table) in zip(panels, curves.items(), strict=True):
+        values = [t[0] for t in table]
+        panel.plot(values, [t[1] for t in table], "o-", label="success rate")
+        panel.plot(values, [t[2] for t in table], "s--", label="caged_fraction")
+        panel.set_xlabel(AXES[axis])
+        panel.set_ylim(-0.05, 1.05)
+        panel.grid(alpha=0.3)
+    panels[0].set_ylabel("fraction")
+    panels[0].legend(loc="lower left")
+    figure.tight_layout()
+    arguments.png.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(arguments.png, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
