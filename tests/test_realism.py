@@ -250,3 +250,27 @@ def test_a_noisy_run_logs_estimates_beside_the_truth():
     assert 0 < np.abs(last.estimated_positions - last.positions).max() < 0.2
     assert last.radio["sent"] > last.radio["lost"] > 0
     assert "caged_fraction" in metrics.metrics
+
+
+def test_a_far_robot_keeps_its_claim_until_the_new_pattern_reaches_it():
+    """Issue 9 item 5: until the new version reaches it, the far robot steers to a slot of
+    the copy it holds (no fallback to another pattern's slots); on arrival its claim moves
+    to the new copy's slot nearest its old one."""
+    bench = _chain(4)
+    for _ in range(40):
+        bench.step()
+    controller = bench.controller
+    far = 3
+    old = int(controller.pattern_of[far])
+    old_slots = controller.patterns[old].slots
+    bench.targets = bench.targets + np.array([[0.0, 0.3]])  # the next tick makes a new version
+    rounds_on_old = 0
+    while controller.pattern_of[far] == old:
+        kept_slot = controller.steering_to[far].copy()
+        assert np.min(np.linalg.norm(old_slots - kept_slot, axis=1)) < 1e-12
+        rounds_on_old += int(controller.pattern_of[0] != old)
+        bench.step()
+    assert rounds_on_old == 3, "three hops from the leader: three rounds on the old copy"
+    new_slots = controller.patterns[int(controller.pattern_of[far])].slots
+    nearest = new_slots[np.argmin(np.linalg.norm(new_slots - kept_slot, axis=1))]
+    assert np.allclose(controller.steering_to[far], nearest)

@@ -44,6 +44,7 @@ def claim_slots(
     slots: NDArray,
     heard: NeighbourClaims,
     previous: NDArray[np.int64] | None = None,
+    steady: NDArray[np.bool_] | None = None,
     candidates: int = 12,
     swap_gain: float = 0.05,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -51,8 +52,9 @@ def claim_slots(
 
     ``positions`` (N, 2) are the robots' own estimates; ``current`` their claimed slot
     index in this pattern (``UNCLAIMED``: none); ``previous`` whom each proposed to swap
-    with in its last message (robot ids, -1: nobody). Returns the new claim of each robot in
-    ``robots``, and whom each proposes to swap with.
+    with in its last message (robot ids, -1: nobody); ``steady`` which robots held the same
+    pattern copy and claim through the last round (only they may swap). Returns the new claim
+    of each robot in ``robots``, and whom each proposes to swap with.
 
     Swaps are the decentralised 2-opt step of the central minimum-squared-distance solve: a
     robot that kept its claim proposes to the neighbour whose claim it would trade most
@@ -81,8 +83,23 @@ def claim_slots(
     claims = np.where(keep, held_slot, best).astype(np.int64)
     if previous is None:
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
+    if steady is not None:
+        keep = keep & steady
+    _, seen = np.unique(claimed_keys, return_counts=True)
+    contested = np.unique(claimed_keys)[seen > 1]  # two neighbours claim it: never swap into it
     return _swap(
-        positions, robots, local, claims, keep, previous, slots, tree, heard, swap_gain, tolerance
+        positions,
+        robots,
+        local,
+        claims,
+        keep,
+        previous,
+        slots,
+        tree,
+        heard,
+        swap_gain,
+        tolerance,
+        contested,
     )
 
 
@@ -101,6 +118,7 @@ def _swap(
     heard: NeighbourClaims,
     gain: float,
     tolerance: float,
+    contested: NDArray[np.int64],
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     proposals = np.full(len(robots), UNPROPOSED, dtype=np.int64)
     mine = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.points), axis=1)
@@ -128,6 +146,7 @@ def _swap(
     after = _square(here - slots[theirs]) + _square(others - slots[ours])
     profit = before - after
     worth = (profit > gain) & (theirs != ours)
+    worth &= ~np.isin(row * len(slots) + theirs, contested)
     if not worth.any():
         return claims, proposals
     row, senders, theirs, profit, answers, receivers = (

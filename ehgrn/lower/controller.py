@@ -155,12 +155,14 @@ class SwarmController:
         self._cache: dict[bytes, int] = {}
         self._clusters = ClusterCache()
         self._listened_at: float | None = None
+        self._held_before = (self.pattern_of.copy(), self.claim.copy())
 
     # Messages ----------------------------------------------------------------------------
     def _listen(self, sensing: Sensing) -> None:
         """One message round: own sightings, then what arrived (one hop)."""
         now, active = sensing.time, sensing.active
         self._listened_at = now
+        self._held_before = (self.pattern_of.copy(), self.claim.copy())
         self._make_room(sensing.targets.count, sensing.obstacles.count)
         self.positions = sensing.positions
         self._see(sensing.targets, self.target_stamps, self.target_estimates, now)
@@ -428,8 +430,18 @@ class SwarmController:
             if len(slots) == 0:
                 continue
             if rule == "claims":
+                pattern_before, claim_before = self._held_before
+                steady = (pattern_before[group] == index) & (
+                    claim_before[group] == self.claim[group]
+                )
                 claims, self.swap_with[group] = claim_slots(
-                    sensing.positions, group, self.claim[group], slots, heard, self.swap_with[group]
+                    sensing.positions,
+                    group,
+                    self.claim[group],
+                    slots,
+                    heard,
+                    self.swap_with[group],
+                    steady,
                 )
             elif rule == "assignment":
                 claims = _central_assignment(sensing.positions[group], slots)
