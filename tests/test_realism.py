@@ -7,6 +7,7 @@ import numpy as np
 from ehgrn.lower.claims import NeighbourClaims, claim_slots
 from ehgrn.lower.controller import ControllerSettings, SwarmController
 from ehgrn.metrics import MetricSample, caged, compute_metrics
+from ehgrn.observers.channels import encode_state
 from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.scene import parse_scene
 from ehgrn.sim.radio import Radio
@@ -250,6 +251,9 @@ def test_a_noisy_run_logs_estimates_beside_the_truth():
     assert 0 < np.abs(last.estimated_positions - last.positions).max() < 0.2
     assert last.radio["sent"] > last.radio["lost"] > 0
     assert "caged_fraction" in metrics.metrics
+    logged = encode_state(last)  # /swarm/state carries the estimates beside the truth
+    assert np.array_equal(logged["estimated_positions"], last.estimated_positions)
+    assert logged["radio"] == last.radio
 
 
 def test_a_far_robot_keeps_its_claim_until_the_new_pattern_reaches_it():
