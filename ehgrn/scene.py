@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from ehgrn.errors import InputError, check_nesting, read_input
 from ehgrn.upper.grid import check_grid
-from ehgrn.upper.options import PatternRequirement
+from ehgrn.upper.options import PatternRequirement, option
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,7 +107,7 @@ def whole_ratio(fast: float, slow: float) -> int | None:
 class Rates:
     """Loop rates (Hz): physics > control > upper layer, each a whole multiple of the next."""
 
-    physics: float = 200.0
+    physics: float = 100.0
     control: float = 20.0
     upper: float = 2.0
     log: float = 10.0
@@ -128,6 +128,28 @@ class Rates:
                 f"{fast} rate {getattr(self, fast):g} Hz"
             )
         return count
+
+
+@dataclass(frozen=True)
+class View:
+    """``[view]``: a fixed snapshot frame. Unset, snapshots frame the targets and the swarm
+    (``observers/framing.py``)."""
+
+    center: tuple[float, float] | None = None  # m, the middle of the picture
+    width: float | None = None  # m, the picture's horizontal extent
+#: Robot base joint models (docs/model.md, "Base and rate").
+BASES = ("planar", "free")
+
+
+@dataclass(frozen=True)
+class Physics:
+    """How the robots are modelled in MuJoCo (``[physics]``; evidence in models/README.md)."""
+
+    base: str = option(
+        "planar",
+        'robot base joints: "planar" (slide x, y, z and a yaw hinge, no casters) or "free" '
+        "(a free joint on two wheels and two frictionless casters)",
+    )
 
 
 #: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
@@ -158,8 +180,10 @@ class Scene:
     profile: str = "paper"
     slot_rule: str = "claims"  # "claims" (decentralised), "assignment" (central), "nearest"
     evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
+    physics: Physics = field(default_factory=Physics)
     source: str = "<scene>"
     text: str = ""
+    view: View = field(default_factory=View)
 
     def target_positions(self, time: float) -> NDArray:
         """Target positions (T, 2, m) at ``time`` (s); the array is shared while all stand still."""
@@ -398,6 +422,12 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     rates_table.finish()
     _check_rates(rates, source)
 
+    physics_table = _Fields(root.raw("physics", {}), source, "physics")
+    physics = Physics(base=physics_table.string("base", Physics().base))
+    if physics.base not in BASES:
+        raise physics_table.fail("base", f"must be one of {', '.join(BASES)}, got {physics.base!r}")
+    physics_table.finish()
+
     failures = []
     for index, table in enumerate(_table_list(root, "failures", 0)):
         fields = _Fields(table, source, f"failures[{index}]")
@@ -415,6 +445,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
             )
         failures.append(Failure(time, tuple(robots)))
         fields.finish()
+    view = _view(_Fields(root.raw("view", {}), source, "view"))
     root.finish()
     scene = Scene(
         name=name,
@@ -439,8 +470,10 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         profile=profile_name,
         slot_rule=slot_rule,
         evade=tuple(evade) if any(e is not None for e in evade) else (),
+        physics=physics,
         source=source,
         text=text,
+        view=view,
     )
     check_limits(scene)
     # Upper layer: refuse target layouts whose grid would be too large (ehgrn.upper.grid).
@@ -478,6 +511,20 @@ def _evade(fields: _Fields, source: str, name: str) -> Evade | None:
     )
     table.finish()
     return evade
+
+
+def _view(fields: _Fields) -> View:
+    """``[view] center = [x, y], width = w`` (m): both or neither."""
+    if not (fields.has("center") or fields.has("width")):
+        fields.finish()
+        return View()
+    missing = "width" if fields.has("center") else "center"
+    if not fields.has(missing):
+        raise fields.fail(missing, "is required with center and width together")
+    center = _pair(fields, "center")
+    width = fields.number("width", required=True, positive=True)
+    fields.finish()
+    return View((float(center[0]), float(center[1])), width)
 
 
 def _check_rates(rates: Rates, source: str) -> None:
