@@ -130,6 +130,38 @@ def _evolve(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _family(arguments: argparse.Namespace) -> int:
+    from ehgrn.family import FamilySettings
+    from ehgrn.jobs import family_job
+
+    settings = FamilySettings(
+        **{name: getattr(arguments, name) for name in FamilySettings.__dataclass_fields__}
+    )
+    written = family_job(arguments.out_dir, arguments.count, arguments.seed, settings)
+    print(json.dumps({"scenes": len(written), "out_dir": str(arguments.out_dir)}))
+    return 0
+
+
+def _add_family(commands) -> None:
+    from dataclasses import fields
+
+    from ehgrn.family import FamilySettings
+
+    family = commands.add_parser("family", help="write random scenes of the paper's kind")
+    family.add_argument("out_dir", help="folder to write the scenes into")
+    family.add_argument("--count", type=int, default=100, help="scenes (default 100)")
+    family.add_argument("--seed", type=int, default=0, help="generator seed (default 0)")
+    for f in fields(FamilySettings):
+        family.add_argument(
+            "--" + f.name.replace("_", "-"),
+            dest=f.name,
+            type=type(f.default),
+            default=f.default,
+            help=f"{f.metadata['description']} (default {f.default})",
+        )
+    family.set_defaults(handler=_family)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ehgrn", description="EH-GRN swarm entrapment on MuJoCo physics."
@@ -200,6 +232,8 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("scene", help="scene file (TOML)")
     export.add_argument("-o", "--output", required=True, help="MJCF file to write")
     export.set_defaults(handler=_export)
+
+    _add_family(commands)
     return parser
 
 

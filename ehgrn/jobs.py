@@ -157,6 +157,13 @@ def export_job(scene_path: str | Path, output: str | Path) -> None:
         temporary.write_text(arena.spec.to_xml())
 
 
+def family_job(out_dir: str | Path, count: int, seed: int, settings=None) -> list[Path]:
+    """Write ``count`` random scenes drawn with ``seed`` (``ehgrn.family``)."""
+    from ehgrn.family import write_family
+
+    return write_family(out_dir, count, seed, settings)
+
+
 def evolve_job(
     generations: int = 50,
     popsize: int = 200,
