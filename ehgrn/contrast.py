@@ -31,14 +31,15 @@ def passage_window(scene: Scene, reach: float | None = None) -> tuple[float, flo
 
 
 def fig5_contrast(scene: Scene) -> dict[str, dict]:
-    """Run the scene with obstacles in the upper layer and without; metrics in the passage."""
+    """Run the scene with obstacles in the upper layer and without; metrics in the passage.
+    Both arms run without the safety layer (``[swarm] safety``), as the paper's method."""
     start, end = passage_window(scene)
     table = {}
     for label, in_upper in (
         ("adaptive (upper + lower layer)", True),
         ("lower layer only (H-GRN)", False),
     ):
-        variant = dataclasses.replace(scene, obstacles_in_upper_layer=in_upper)
+        variant = dataclasses.replace(scene, obstacles_in_upper_layer=in_upper, safety=False)
         metrics = MetricsObserver()
         Simulation(variant, observers=[metrics]).run()
         requirement = scene.requirement

@@ -31,6 +31,7 @@ class MetricSample:
     new_robot_contacts: int
     max_speed_since_last: float
     min_clearance_since_last: float | None
+    new_obstacle_contacts: int = 0
 
 
 def entrapped_fraction(positions: NDArray, targets: NDArray, d_min: float, d_max: float) -> float:
@@ -106,6 +107,7 @@ def compute_metrics(
             float(min(clearances)) if has_obstacles and clearances else None
         ),
         "robot_collisions": int(sum(s.new_robot_contacts for s in samples)),
+        "obstacle_contacts": int(sum(s.new_obstacle_contacts for s in samples)),
         "max_speed": float(max(s.max_speed_since_last for s in samples)),
         "tracking_error": (
             float(np.nanmean(errors[final])) if np.isfinite(errors[final]).any() else None

@@ -35,3 +35,4 @@ class Sample:
     new_robot_contacts: int
     max_speed_since_last: float  # m/s
     min_clearance_since_last: float | None  # m, robot surface to obstacle surface
+    new_obstacle_contacts: int = 0  # robot-obstacle touches begun, checked every physics step

@@ -104,6 +104,7 @@ class Scene:
     rates: Rates = field(default_factory=Rates)
     failures: tuple[Failure, ...] = ()
     neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
+    safety: bool = True  # the obstacle safety layer under the lower layer (lower/safety.py)
     source: str = "<scene>"
     text: str = ""
 
@@ -292,6 +293,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     comm_range = swarm.number("comm_range", 5.0, positive=True)
     max_speed = swarm.number("max_speed", 0.8, positive=True)
     neighbourhood_radius = swarm.number("neighbourhood_radius", NEIGHBOURHOOD_RADIUS, positive=True)
+    safety = swarm.boolean("safety", Scene.safety)
     swarm.finish()
 
     targets = []
@@ -369,6 +371,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         rates=rates,
         failures=tuple(failures),
         neighbourhood_radius=neighbourhood_radius,
+        safety=safety,
         source=source,
         text=text,
     )

@@ -20,6 +20,7 @@ from scipy.sparse.csgraph import connected_components
 from ehgrn.geometry import pairwise_distances
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
+from ehgrn.lower.safety import SafetyLayer
 from ehgrn.lower.slots import nearest_slots
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
@@ -73,6 +74,9 @@ class ControllerSettings:
     #: Wheel rims are commanded to at most (1 - margin) * max_speed: contact dynamics were
     #: measured to carry the body up to 1 % past its rims (docs/model.md).
     speed_margin: float = 0.02
+    #: The obstacle safety layer under the GRN (``lower.safety``); off: the paper's lower layer.
+    safety: bool = True
+    body_radius: float = 0.037  # m, for the safety layer's barrier
 
 
 class SwarmController:
@@ -93,6 +97,7 @@ class SwarmController:
         self.requirement = requirement or PatternRequirement()
         self.upper_options = upper_options or UpperLayerOptions()
         self.lower_options = lower_options or LowerLayerOptions()
+        self.safety = SafetyLayer(robot_count, settings.body_radius) if settings.safety else None
         self.reset(np.random.default_rng(0))
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -111,6 +116,8 @@ class SwarmController:
         self._next_pattern = 0
         self.regenerations = 0
         self._cache: dict[bytes, int] = {}
+        if self.safety is not None:
+            self.safety.reset()
 
     # Upper layer -------------------------------------------------------------------------
     def update_patterns(self, sensing: Sensing) -> None:
@@ -222,13 +229,27 @@ class SwarmController:
             self.settings.control_period,
         )
         self.internal_state[~sensing.active] = 0.0
+        cap = self.settings.max_speed * (1.0 - self.settings.speed_margin)
+        limits = None
+        if self.safety is not None:
+            velocity, limits = self.safety.filter(
+                velocity,
+                sensing.positions,
+                sensing.headings,
+                sensing.obstacle_positions,
+                sensing.obstacle_radii,
+                sensing.obstacle_visible,
+                cap,
+                self.settings.control_period,
+            )
         left, right = wheel_speeds(
             velocity,
             sensing.headings,
-            self.settings.max_speed * (1.0 - self.settings.speed_margin),
+            cap,
             self.settings.axle_length,
             self.settings.wheel_radius,
             arrival_speed=self.lower_options.arrival_speed,
+            forward_limits=limits,
         )
         left[~sensing.active] = 0.0
         right[~sensing.active] = 0.0

@@ -18,21 +18,37 @@ def wheel_speeds(
     wheel_radius: float,
     turn_gain: float = 6.0,
     arrival_speed: float = 0.0,
+    forward_limits: tuple[NDArray, NDArray] | None = None,
 ) -> tuple[NDArray, NDArray]:
     """Left and right wheel angular speeds (rad/s) for commanded velocities (N, 2, m/s).
 
     ``headings`` (N,) rad; ``turn_gain`` (1/s) turns heading error into yaw rate; commands
-    slower than ``arrival_speed`` (m/s) stop the wheels.
+    slower than ``arrival_speed`` (m/s) stop the wheels, turning included.
+    ``forward_limits`` (low, high), each (N,) m/s, come from the safety layer
+    (``lower.safety``): a robot whose forward speed would leave them is held at the nearest
+    limit (backwards if the limit is negative, then turning toward the command's reverse),
+    and its turn is cut so that its rims stay within the cap without slowing that speed.
     """
     speed = np.hypot(velocity[:, 0], velocity[:, 1])
     error = np.arctan2(velocity[:, 1], velocity[:, 0]) - headings
     error = (error + np.pi) % (2 * np.pi) - np.pi
     forward = np.minimum(speed, max_speed) * np.maximum(np.cos(error), 0.0)
+    stopped = speed < arrival_speed
+    held = np.zeros_like(stopped)
+    if forward_limits is not None:
+        low, high = forward_limits
+        nominal = np.where(stopped, 0.0, forward)
+        held = (nominal < low - 1e-12) | (nominal > high + 1e-12)
+        forward = np.where(held, np.clip(nominal, low, high), forward)
+        backwards = held & (forward < 0) & (np.abs(error) > np.pi / 2)
+        error = np.where(backwards, error - np.pi * np.sign(error), error)
+        stopped &= ~held
     yaw_rate = turn_gain * error
+    turn_room = np.maximum(max_speed - np.abs(forward), 0.0) / (0.5 * axle_length)
+    yaw_rate = np.where(held, np.clip(yaw_rate, -turn_room, turn_room), yaw_rate)
     left = forward - 0.5 * axle_length * yaw_rate
     right = forward + 0.5 * axle_length * yaw_rate
     scale = np.maximum(1.0, np.maximum(np.abs(left), np.abs(right)) / max_speed)
-    stopped = speed < arrival_speed
     left = np.where(stopped, 0.0, left / scale)
     right = np.where(stopped, 0.0, right / scale)
     return left / wheel_radius, right / wheel_radius

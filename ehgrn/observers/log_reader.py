@@ -46,6 +46,7 @@ class RunLog:
                 new_robot_contacts=state["new_robot_contacts"],
                 max_speed_since_last=state["max_speed_since_last"],
                 min_clearance_since_last=state["min_clearance_since_last"],
+                new_obstacle_contacts=state.get("new_obstacle_contacts", 0),
             )
             for state in self.states
         ]

@@ -67,6 +67,7 @@ STATE_SCHEMA = {
         "new_robot_contacts": {"type": "integer"},
         "max_speed_since_last": {"type": "number"},
         "min_clearance_since_last": {"type": ["number", "null"]},
+        "new_obstacle_contacts": {"type": "integer"},
     },
 }
 
@@ -336,6 +337,7 @@ class McapLogger:
             "new_robot_contacts": sample.new_robot_contacts,
             "max_speed_since_last": sample.max_speed_since_last,
             "min_clearance_since_last": sample.min_clearance_since_last,
+            "new_obstacle_contacts": sample.new_obstacle_contacts,
             "pattern": (
                 [
                     {

@@ -18,6 +18,7 @@ def metric_row(sample: Sample) -> MetricSample:
         new_robot_contacts=sample.new_robot_contacts,
         max_speed_since_last=sample.max_speed_since_last,
         min_clearance_since_last=sample.min_clearance_since_last,
+        new_obstacle_contacts=sample.new_obstacle_contacts,
     )
 
 

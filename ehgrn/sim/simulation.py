@@ -93,6 +93,8 @@ class Simulation:
                 axle_length=AXLE_LENGTH,
                 wheel_radius=WHEEL_RADIUS,
                 obstacles_in_upper_layer=scene.obstacles_in_upper_layer,
+                safety=scene.safety,
+                body_radius=BODY_RADIUS,
             ),
             scene.requirement,
             upper_options,
@@ -108,6 +110,12 @@ class Simulation:
         self._failure_times = [(f.time, np.array(f.robots)) for f in scene.failures]
         self._shell_to_robot = np.full(self.model.ngeom, -1, dtype=np.int64)
         self._shell_to_robot[self.arena.robot_shell_geoms] = np.arange(scene.robot_count)
+        self._obstacle_of_geom = np.full(self.model.ngeom, -1, dtype=np.int64)
+        self._obstacle_of_geom[self.arena.obstacle_geoms] = np.arange(len(scene.obstacles))
+        self._obstacle_speed = max(
+            (_path_speed(o.trajectory.times, o.trajectory.points) for o in scene.obstacles),
+            default=0.0,
+        )
         self.reset()
 
     # State -------------------------------------------------------------------------------
@@ -118,10 +126,12 @@ class Simulation:
         self._move_mocap(0.0)
         mujoco.mj_forward(self.model, self.data)
         self._contacts_now: set[tuple[int, int]] = set()
+        self._obstacle_contacts_now: set[tuple[int, int]] = set()
         self._reset_window()
 
     def _reset_window(self) -> None:
         self._new_contacts = 0
+        self._new_obstacle_contacts = 0
         self._window_max_speed = 0.0
         self._window_clearance = np.inf
         self._fresh_pattern = False
@@ -192,9 +202,48 @@ class Simulation:
         ctrl[self.arena.left_actuators] = left
         ctrl[self.arena.right_actuators] = right
         self._move_mocap(self.time + self.control_period / 2)
-        mujoco.mj_step(self.model, self.data, self.physics_per_control)
+        self._step_physics()
         self._check_physics()
         self._observe_window()
+
+    def _step_physics(self) -> None:
+        """Step the physics over one control period. While a robot could reach an obstacle
+        within it, step one physics step at a time and count robot-obstacle contacts after
+        each; otherwise no contact is possible and one call does all the steps."""
+        if not len(self.arena.obstacle_geoms) or not self._obstacle_within_reach():
+            mujoco.mj_step(self.model, self.data, self.physics_per_control)
+            self._obstacle_contacts_now = set()
+            return
+        for _ in range(self.physics_per_control):
+            mujoco.mj_step(self.model, self.data)
+            self._observe_obstacle_contacts()
+
+    def _obstacle_within_reach(self) -> bool:
+        """Whether some robot and obstacle could touch within the coming control period: the
+        gap closes at most at the obstacle's top speed plus twice the faster of the robots'
+        cap and their present speed (a shoved robot), with 2 cm to spare."""
+        positions, _ = self.poses()
+        gaps = (
+            pairwise_distances(positions, self.scene.obstacle_positions(self.time))
+            - self.scene.obstacle_radii[None]
+            - BODY_RADIUS
+        )
+        robot_speed = max(self.scene.max_speed, float(self.planar_speeds().max()))
+        reach = self.control_period * (self._obstacle_speed + 2 * robot_speed) + 0.02
+        return bool(gaps.min() <= reach)
+
+    def _observe_obstacle_contacts(self) -> None:
+        contacts = self.data.contact[: self.data.ncon]
+        robot = np.maximum(
+            self._shell_to_robot[contacts.geom1], self._shell_to_robot[contacts.geom2]
+        )
+        obstacle = np.maximum(
+            self._obstacle_of_geom[contacts.geom1], self._obstacle_of_geom[contacts.geom2]
+        )
+        touching = (robot >= 0) & (obstacle >= 0) & (contacts.dist <= 0)
+        pairs = set(zip(robot[touching].tolist(), obstacle[touching].tolist(), strict=True))
+        self._new_obstacle_contacts += len(pairs - self._obstacle_contacts_now)
+        self._obstacle_contacts_now = pairs
 
     def _check_physics(self) -> None:
         bad = sum(self.data.warning[kind].number for kind in _INSTABILITY_WARNINGS)
@@ -252,6 +301,7 @@ class Simulation:
             pattern=pattern if self._fresh_pattern else None,
             curves=held if self._fresh_pattern else None,
             new_robot_contacts=self._new_contacts,
+            new_obstacle_contacts=self._new_obstacle_contacts,
             max_speed_since_last=round(self._window_max_speed, SAMPLE_DECIMALS),
             min_clearance_since_last=(
                 round(clearance, SAMPLE_DECIMALS) if np.isfinite(clearance) else None
@@ -291,6 +341,13 @@ class Simulation:
         sample = self.make_sample()
         for observer in self.observers:
             observer.sample(sample)
+
+
+def _path_speed(times: NDArray, points: NDArray) -> float:
+    """Top speed (m/s) along a piecewise-linear path (0 for a point that holds still)."""
+    if len(times) < 2:
+        return 0.0
+    return float(np.max(np.linalg.norm(np.diff(points, axis=0), axis=1) / np.diff(times)))
 
 
 def _progress(total: int, name: str):

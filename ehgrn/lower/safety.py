@@ -1,0 +1,266 @@
+"""The obstacle safety layer: a control-barrier filter under the lower layer's GRN.
+
+Whatever velocity Eqs. 13-19 command, each robot keeps a barrier
+``h = |x - p| - (R + r_b + margin) >= 0`` to every obstacle it senses (centre ``p``, radius
+``R``; ``r_b`` the robot's body radius). With the obstacle's velocity ``v`` *estimated from
+the robot's own successive sightings*, the barrier condition ``dh/dt >= -gamma h`` is the
+half-plane ``n . u >= n . v - gamma h`` on the robot's velocity ``u`` (``n`` the unit vector
+from the obstacle to the robot). Per robot the filter solves
+
+    min |u - u_des|^2  subject to those half-planes and |u| <= cap
+
+in closed form (a 2-D problem: the optimum is the unconstrained point, a projection on one
+line, a line's crossing with the speed circle, or two lines' crossing; every candidate is
+built for all robots at once and the cheapest feasible kept). A command heading into an
+obstacle is first turned along its surface (``route_distance``), so robots go around
+obstacles rather than stop in front of them.
+
+The differential drive cannot move sideways: the filter also returns, per robot, the
+interval of forward speeds along its present heading that keeps every half-plane
+(``forward_limits``); ``lower.drive.wheel_speeds`` clamps the forward speed into it,
+reversing if need be, so the barrier holds for the velocity the wheels produce, not only
+for the planar command. The guarantee and its condition on speeds and sensing range are
+derived in docs/model.md ("Safety layer").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ehgrn.upper.options import option
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class SafetyOptions:
+    """Settings of the safety filter (evidence in docs/model.md)."""
+
+    margin: float = option(0.08, "clearance kept beyond body contact (m)")
+    gamma: float = option(2.0, "barrier rate: the gap may close at most gamma * h (1/s)")
+    route_distance: float = option(
+        1.0, "within this gap (m) a command into an obstacle is turned along its surface"
+    )
+    velocity_window: int = option(
+        4, "control steps between the two sightings an obstacle's velocity is estimated from"
+    )
+    max_constraints: int = option(4, "nearest obstacles each robot keeps a barrier to")
+
+
+class ObstacleVelocityEstimator:
+    """Each robot's estimate of each obstacle's velocity from its own sightings: the
+    displacement over the last ``window`` control steps in which it saw the obstacle
+    (fewer at first; zero after a single sighting)."""
+
+    def __init__(self, robot_count: int, obstacle_count: int, window: int) -> None:
+        self.window = max(1, window)
+        self.history = np.full((self.window + 1, robot_count, obstacle_count, 2), np.nan)
+        self.steps = 0
+
+    def update(self, positions: NDArray, visible: NDArray, period: float) -> NDArray:
+        """``positions`` (N, O, 2) sensed now (m), ``visible`` (N, O); returns (N, O, 2) m/s."""
+        self.steps += 1
+        slots = len(self.history)
+        now = self.steps % slots
+        self.history[now] = np.where(visible[..., None], positions, np.nan)
+        order = (now - np.arange(1, slots)) % slots  # lags 1 .. window
+        seen = np.isfinite(self.history[order, ..., 0])  # (W, N, O): sighting at each lag
+        lag = np.cumprod(seen, axis=0).sum(axis=0)  # the unbroken run of sightings (N, O)
+        oldest = np.take_along_axis(
+            self.history[order], np.maximum(lag - 1, 0)[None, ..., None], axis=0
+        )[0]
+        velocity = (self.history[now] - oldest) / (np.maximum(lag, 1)[..., None] * period)
+        return np.where(((lag > 0) & visible)[..., None], velocity, 0.0)
+
+
+def barrier_constraints(
+    positions: NDArray,
+    obstacle_positions: NDArray,
+    obstacle_radii: NDArray,
+    visible: NDArray,
+    obstacle_velocities: NDArray,
+    body_radius: float,
+    options: SafetyOptions,
+) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
+    """The half-planes ``n . u >= b`` of each robot's nearest sensed obstacles.
+
+    ``positions`` (N, 2); ``obstacle_positions`` (N, O, 2) as each robot senses them;
+    ``obstacle_radii`` (O,); ``visible`` (N, O); ``obstacle_velocities`` (N, O, 2).
+    Returns normals (N, K, 2), bounds (N, K, m/s), gaps h (N, K, m), obstacle velocities
+    (N, K, 2) and the mask of real constraints (N, K).
+    """
+    offsets = positions[:, None, :] - obstacle_positions
+    distances = np.maximum(np.hypot(offsets[..., 0], offsets[..., 1]), _EPS)
+    gaps = distances - obstacle_radii[None] - body_radius - options.margin
+    gaps = np.where(visible, gaps, np.inf)
+    count = min(options.max_constraints, gaps.shape[1])
+    nearest = np.argsort(gaps, axis=1)[:, :count]
+    gaps = np.take_along_axis(gaps, nearest, axis=1)
+    normals = np.take_along_axis(offsets / distances[..., None], nearest[..., None], axis=1)
+    velocities = np.take_along_axis(obstacle_velocities, nearest[..., None], axis=1)
+    active = np.isfinite(gaps)
+    bounds = np.einsum("nkd,nkd->nk", normals, velocities) - options.gamma * np.where(
+        active, gaps, 0.0
+    )
+    return normals, np.where(active, bounds, -np.inf), gaps, velocities, active
+
+
+def route_around(
+    velocity: NDArray,
+    normals: NDArray,
+    gaps: NDArray,
+    obstacle_velocities: NDArray,
+    active: NDArray,
+    route_distance: float,
+) -> NDArray:
+    """Turn the part of each command that heads into its nearest obstacle along the
+    obstacle's surface, fully at contact and not at all from ``route_distance`` on. The side
+    is the command's own; a head-on command passes behind the obstacle's motion."""
+    normal, gap = normals[:, 0], np.where(active[:, 0], gaps[:, 0], np.inf)
+    tangent = np.stack([-normal[:, 1], normal[:, 0]], axis=1)
+    into = -np.einsum("nd,nd->n", normal, velocity)
+    side = np.sign(np.einsum("nd,nd->n", tangent, velocity))
+    behind = -np.sign(np.einsum("nd,nd->n", tangent, obstacle_velocities[:, 0]))
+    side = np.where(side != 0, side, np.where(behind != 0, behind, 1.0))
+    weight = np.clip(1.0 - gap / route_distance, 0.0, 1.0) * (into > 0)
+    shift = (weight * into)[:, None] * (normal + side[:, None] * tangent)
+    return velocity + shift
+
+
+def _slack(candidates: NDArray, normals: NDArray, bounds: NDArray, active: NDArray) -> NDArray:
+    """Smallest ``n . u - b`` over each robot's real constraints, per candidate (N, M)."""
+    values = np.einsum("nmd,nkd->nmk", candidates, normals) - bounds[:, None, :]
+    return np.where(active[:, None, :], values, np.inf).min(axis=2)
+
+
+def filter_velocity(
+    desired: NDArray, normals: NDArray, bounds: NDArray, active: NDArray, cap: float
+) -> NDArray:
+    """The closest velocity to ``desired`` (N, 2) within every half-plane and ``|u| <= cap``.
+
+    When no velocity keeps every half-plane (an obstacle faster than the cap, or two
+    closing from opposite sides), the one that violates the worst of them least is taken.
+    """
+    count, constraints = bounds.shape
+    finite = np.where(active, bounds, 0.0)
+    tangents = np.stack([-normals[..., 1], normals[..., 0]], axis=-1)
+    speed = np.hypot(desired[:, 0], desired[:, 1])
+    clipped = desired * np.minimum(1.0, cap / np.maximum(speed, _EPS))[:, None]
+    along = np.einsum("nd,nkd->nk", desired, normals)
+    projected = desired[:, None, :] + (finite - along)[..., None] * normals
+    chord = np.sqrt(np.maximum(cap**2 - finite**2, 0.0))[..., None] * tangents
+    feet = finite[..., None] * normals
+    candidates = [clipped[:, None, :], projected, feet + chord, feet - chord, cap * normals]
+    valid = [np.ones((count, 1), bool), active, active, active, active]
+    for first in range(constraints):
+        for second in range(first + 1, constraints):
+            n1, n2 = normals[:, first], normals[:, second]
+            det = n1[:, 0] * n2[:, 1] - n1[:, 1] * n2[:, 0]
+            safe = np.where(np.abs(det) > 1e-6, det, 1.0)
+            b1, b2 = finite[:, first], finite[:, second]
+            crossing = np.stack(
+                [(b1 * n2[:, 1] - b2 * n1[:, 1]) / safe, (n1[:, 0] * b2 - n2[:, 0] * b1) / safe],
+                axis=1,
+            )
+            candidates.append(crossing[:, None, :])
+            ok = active[:, first] & active[:, second] & (np.abs(det) > 1e-6)
+            valid.append(ok[:, None])
+    candidates = np.concatenate(candidates, axis=1)
+    valid = np.concatenate(valid, axis=1)
+    within = np.hypot(candidates[..., 0], candidates[..., 1]) <= cap * (1 + 1e-9) + 1e-12
+    valid &= within
+    slack = np.where(valid, _slack(candidates, normals, bounds, active), -np.inf)
+    feasible = valid & (slack >= -1e-9)
+    cost = np.sum((candidates - desired[:, None, :]) ** 2, axis=2)
+    best_feasible = np.argmin(np.where(feasible, cost, np.inf), axis=1)
+    least_bad = np.argmax(slack, axis=1)
+    choice = np.where(feasible.any(axis=1), best_feasible, least_bad)
+    return candidates[np.arange(count), choice]
+
+
+def forward_limits(
+    headings: NDArray, normals: NDArray, bounds: NDArray, active: NDArray, cap: float
+) -> tuple[NDArray, NDArray]:
+    """The forward speeds ``f`` (m/s) along each robot's heading for which the velocity
+    ``f e`` keeps every half-plane: ``[low, high]`` (N,), within ``[-cap, cap]``. A
+    constraint the heading is nearly perpendicular to cannot be met by ``f`` and is left to
+    the turn; where the interval is empty its middle is taken."""
+    facing = np.stack([np.cos(headings), np.sin(headings)], axis=1)
+    along = np.einsum("nd,nkd->nk", facing, normals)
+    usable = active & (np.abs(along) > 1e-3)
+    ratio = np.where(usable, bounds / np.where(usable, along, 1.0), 0.0)
+    low = np.where(usable & (along > 0), ratio, -np.inf).max(axis=1, initial=-np.inf)
+    high = np.where(usable & (along < 0), ratio, np.inf).min(axis=1, initial=np.inf)
+    empty = low > high
+    middle = 0.5 * (np.clip(low, -cap, cap) + np.clip(high, -cap, cap))
+    low = np.where(empty, middle, np.clip(low, -cap, cap))
+    high = np.where(empty, middle, np.clip(high, -cap, cap))
+    return low, high
+
+
+class SafetyLayer:
+    """The filter with each robot's obstacle-velocity estimates: ``filter`` once per control
+    step, between the GRN and the wheel conversion."""
+
+    def __init__(
+        self, robot_count: int, body_radius: float, options: SafetyOptions | None = None
+    ) -> None:
+        self.robot_count, self.body_radius = robot_count, body_radius
+        self.options = options or SafetyOptions()
+        self.estimator: ObstacleVelocityEstimator | None = None
+
+    def reset(self) -> None:
+        self.estimator = None
+
+    def filter(
+        self,
+        velocity: NDArray,
+        positions: NDArray,
+        headings: NDArray,
+        obstacle_positions: NDArray,
+        obstacle_radii: NDArray,
+        obstacle_visible: NDArray,
+        cap: float,
+        period: float,
+    ) -> tuple[NDArray, tuple[NDArray, NDArray] | None]:
+        """The safe velocity (N, 2) and the forward-speed limits for ``wheel_speeds``.
+
+        ``obstacle_positions`` (O, 2) or (N, O, 2) as sensed; ``obstacle_visible`` (N, O).
+        """
+        obstacles = len(obstacle_radii)
+        if obstacles == 0:
+            return velocity, None
+        sensed = np.broadcast_to(obstacle_positions, (self.robot_count, obstacles, 2))
+        if self.estimator is None:
+            self.estimator = ObstacleVelocityEstimator(
+                self.robot_count, obstacles, self.options.velocity_window
+            )
+        estimates = self.estimator.update(sensed, obstacle_visible, period)
+        offsets = positions[:, None, :] - sensed
+        gaps = np.hypot(offsets[..., 0], offsets[..., 1]) - obstacle_radii - self.body_radius
+        speeds = np.hypot(estimates[..., 0], estimates[..., 1])
+        reach = np.maximum(self.options.route_distance, (speeds + cap) / self.options.gamma)
+        near = np.flatnonzero(np.any(obstacle_visible & (gaps < reach + self.options.margin), 1))
+        if len(near) == 0:
+            return velocity, None
+        normals, bounds, gaps, velocities, active = barrier_constraints(
+            positions[near],
+            sensed[near],
+            obstacle_radii,
+            obstacle_visible[near],
+            estimates[near],
+            self.body_radius,
+            self.options,
+        )
+        routed = route_around(
+            velocity[near], normals, gaps, velocities, active, self.options.route_distance
+        )
+        safe = velocity.copy()
+        safe[near] = filter_velocity(routed, normals, bounds, active, cap)
+        low = np.full(self.robot_count, -np.inf)
+        high = np.full(self.robot_count, np.inf)
+        low[near], high[near] = forward_limits(headings[near], normals, bounds, active, cap)
+        return safe, (low, high)
