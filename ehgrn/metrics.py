@@ -123,6 +123,26 @@ def compute_metrics(
     return metrics
 
 
+def failed_criteria(metrics: dict, max_speed_cap: float) -> list[str]:
+    """The success rule of contract section 6 (docs/metrics.md): the criteria a run's
+    metrics miss; none means it succeeded."""
+    failed = []
+    if not metrics.get("complete", True):
+        failed.append("incomplete")
+    if metrics["entrapment_ratio"] < 0.85:
+        failed.append("entrapment")
+    if metrics["max_gap_deg"] > 90:
+        failed.append("gap")
+    clearance = metrics["min_obstacle_clearance"]
+    if metrics.get("obstacle_contacts", 0) > 0 or (clearance is not None and clearance <= 0):
+        failed.append("obstacle contact")
+    if metrics["robot_collisions"] > 3 * metrics["robots"] / 20:
+        failed.append("collisions")
+    if metrics["max_speed"] > 1.025 * max_speed_cap:
+        failed.append("speed")
+    return failed
+
+
 def intrusion(sample: MetricSample, d_obs_min: float) -> float:
     """Fraction of robots whose centre is nearer than ``d_obs_min`` (m) to an obstacle's."""
     if len(sample.obstacle_positions) == 0:

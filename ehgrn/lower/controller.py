@@ -250,6 +250,8 @@ class SwarmController:
             self.settings.wheel_radius,
             arrival_speed=self.lower_options.arrival_speed,
             forward_limits=limits,
+            slot_distance=np.hypot(*(sensing.positions - self.steering_to).T),
+            hold_distance=self.lower_options.hold_distance,
         )
         left[~sensing.active] = 0.0
         right[~sensing.active] = 0.0

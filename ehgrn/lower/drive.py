@@ -19,11 +19,17 @@ def wheel_speeds(
     turn_gain: float = 6.0,
     arrival_speed: float = 0.0,
     forward_limits: tuple[NDArray, NDArray] | None = None,
+    slot_distance: NDArray | None = None,
+    hold_distance: float = 0.0,
 ) -> tuple[NDArray, NDArray]:
     """Left and right wheel angular speeds (rad/s) for commanded velocities (N, 2, m/s).
 
     ``headings`` (N,) rad; ``turn_gain`` (1/s) turns heading error into yaw rate; commands
-    slower than ``arrival_speed`` (m/s) stop the wheels, turning included.
+    slower than ``arrival_speed`` (m/s) stop the wheels, turning included. A robot nearer
+    than ``hold_distance`` (m) to its slot (``slot_distance`` (N,), m; NaN: no slot) turns
+    in proportion to that distance, down to not at all on the slot, may back up, and stops
+    once the command along its heading is below ``arrival_speed``: what is left of its
+    internal state P there moves it along its heading, never spins it.
     ``forward_limits`` (low, high), each (N,) m/s, come from the safety layer
     (``lower.safety``): a robot whose forward speed would leave them is held at the nearest
     limit (backwards if the limit is negative, then turning toward the command's reverse),
@@ -32,8 +38,14 @@ def wheel_speeds(
     speed = np.hypot(velocity[:, 0], velocity[:, 1])
     error = np.arctan2(velocity[:, 1], velocity[:, 0]) - headings
     error = (error + np.pi) % (2 * np.pi) - np.pi
-    forward = np.minimum(speed, max_speed) * np.maximum(np.cos(error), 0.0)
-    stopped = speed < arrival_speed
+    holding = np.ones_like(speed)
+    if slot_distance is not None and hold_distance > 0:
+        holding = np.clip(np.nan_to_num(slot_distance, nan=np.inf) / hold_distance, 0.0, 1.0)
+    along = np.cos(error)
+    forward = np.minimum(speed, max_speed) * (
+        np.maximum(along, 0.0) + (1.0 - holding) * np.minimum(along, 0.0)
+    )
+    stopped = (speed < arrival_speed) | ((holding < 1) & (np.abs(forward) < arrival_speed))
     held = np.zeros_like(stopped)
     if forward_limits is not None:
         low, high = forward_limits
@@ -43,7 +55,7 @@ def wheel_speeds(
         backwards = held & (forward < 0) & (np.abs(error) > np.pi / 2)
         error = np.where(backwards, error - np.pi * np.sign(error), error)
         stopped &= ~held
-    yaw_rate = turn_gain * error
+    yaw_rate = turn_gain * error * holding
     turn_room = np.maximum(max_speed - np.abs(forward), 0.0) / (0.5 * axle_length)
     yaw_rate = np.where(held, np.clip(yaw_rate, -turn_room, turn_room), yaw_rate)
     left = forward - 0.5 * axle_length * yaw_rate

@@ -28,6 +28,9 @@ class LowerLayerOptions:
         0.12, "|z| is saturated here (m) so that far slots do not drown D"
     )
     arrival_speed: float = option(0.02, "commands below this speed (m/s) stop the wheels")
+    hold_distance: float = option(
+        0.05, "nearer its slot than this (m) a robot turns less, down to not at all (no spin)"
+    )
 
 
 def sigmoid_shape(z: NDArray, alpha: float) -> NDArray:

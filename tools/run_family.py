@@ -1,0 +1,91 @@
+"""Run every scene of a family (``ehgrn family``) and report its success rate by the rule of
+contract section 6, with a table of the failures and the criteria they miss.
+
+    nice -n 5 python tools/run_family.py sweeps/family --out runs/family.jsonl [--workers 2]
+
+Finished runs are appended to ``--out`` as JSON lines; a second call runs only the missing
+scenes. Until ``ehgrn sweep`` lands this is the family benchmark (docs/metrics.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from multiprocessing import Pool
+from pathlib import Path
+
+from ehgrn.metrics import failed_criteria
+from ehgrn.scene import load_scene
+
+
+def _run(path: str) -> dict:
+    from ehgrn.errors import SimulationError
+    from ehgrn.jobs import run_job
+
+    scene = load_scene(path)
+    row = {
+        "scene": path,
+        "robots": scene.robot_count,
+        "targets": len(scene.targets),
+        "obstacles": len(scene.obstacles),
+        "cap": scene.max_speed,
+    }
+    try:
+        row["metrics"] = run_job(path)
+        row["failed"] = failed_criteria(row["metrics"], scene.max_speed)
+    except SimulationError as error:
+        row["metrics"], row["failed"] = None, [f"error: {error}"]
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("family", help="folder of scene files")
+    parser.add_argument("--out", required=True, help="JSON lines, one per finished run")
+    parser.add_argument("--workers", type=int, default=2)
+    arguments = parser.parse_args()
+    out = Path(arguments.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    done = (
+        {json.loads(line)["scene"] for line in out.read_text().splitlines()}
+        if out.exists()
+        else set()
+    )
+    paths = [str(p) for p in sorted(Path(arguments.family).glob("*.toml")) if str(p) not in done]
+    with Pool(arguments.workers) as pool, out.open("a") as sink:
+        for row in pool.imap_unordered(_run, paths):
+            sink.write(json.dumps(row) + "\n")
+            sink.flush()
+            print(Path(row["scene"]).name, row["failed"] or "ok", flush=True)
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    report(rows)
+
+
+def report(rows: list[dict]) -> None:
+    succeeded = sum(not row["failed"] for row in rows)
+    contacts = sum((row["metrics"] or {}).get("obstacle_contacts", 0) for row in rows)
+    print(
+        f"\n{succeeded}/{len(rows)} succeeded ({100 * succeeded / len(rows):.1f} %), "
+        f"{contacts} obstacle contacts in all\n"
+    )
+    print(
+        "| scene | robots | targets | obstacles | entrapment | max gap (deg) | obstacle contacts "
+        "| min clearance (m) | collisions | max speed (m/s) | failed |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for row in sorted(rows, key=lambda row: row["scene"]):
+        if not row["failed"]:
+            continue
+        m = row["metrics"] or {}
+        clearance = m.get("min_obstacle_clearance")
+        print(
+            f"| {Path(row['scene']).stem} | {row['robots']} | {row['targets']} | "
+            f"{row['obstacles']} | {m.get('entrapment_ratio', float('nan')):.3f} | "
+            f"{m.get('max_gap_deg', float('nan')):.0f} | {m.get('obstacle_contacts')} | "
+            f"{'-' if clearance is None else f'{clearance:.3f}'} | {m.get('robot_collisions')} | "
+            f"{m.get('max_speed', float('nan')):.3f} | {', '.join(row['failed'])} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
