@@ -32,8 +32,11 @@ def wheel_speeds(
     internal state P there moves it along its heading, never spins it.
     ``forward_limits`` (low, high), each (N,) m/s, come from the safety layer
     (``lower.safety``): a robot whose forward speed would leave them is held at the nearest
-    limit (backwards if the limit is negative, then turning toward the command's reverse),
-    and its turn is cut so that its rims stay within the cap without slowing that speed.
+    limit (backwards if the limit is negative, then turning toward the command's reverse,
+    as when the command lies behind it and going forward is not required), and its turn is
+    cut so that its rims stay within the cap without slowing that speed (unless the limit
+    is the cap itself: the heading is then too far from the obstacle's normal for driving to
+    help, and the turn comes first).
     """
     speed = np.hypot(velocity[:, 0], velocity[:, 1])
     error = np.arctan2(velocity[:, 1], velocity[:, 0]) - headings
@@ -52,12 +55,13 @@ def wheel_speeds(
         nominal = np.where(stopped, 0.0, forward)
         held = (nominal < low - 1e-12) | (nominal > high + 1e-12)
         forward = np.where(held, np.clip(nominal, low, high), forward)
-        backwards = held & (forward < 0) & (np.abs(error) > np.pi / 2)
+        backwards = held & (high < 0) | held & (low <= 0) & (np.abs(error) > np.pi / 2)
         error = np.where(backwards, error - np.pi * np.sign(error), error)
         stopped &= ~held
     yaw_rate = turn_gain * error * holding
     turn_room = np.maximum(max_speed - np.abs(forward), 0.0) / (0.5 * axle_length)
-    yaw_rate = np.where(held, np.clip(yaw_rate, -turn_room, turn_room), yaw_rate)
+    kept = held & (np.abs(forward) < max_speed * (1 - 1e-9))  # at the cap: turning comes first
+    yaw_rate = np.where(kept, np.clip(yaw_rate, -turn_room, turn_room), yaw_rate)
     left = forward - 0.5 * axle_length * yaw_rate
     right = forward + 0.5 * axle_length * yaw_rate
     scale = np.maximum(1.0, np.maximum(np.abs(left), np.abs(right)) / max_speed)

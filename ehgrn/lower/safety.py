@@ -48,6 +48,9 @@ class SafetyOptions:
         4, "control steps between the two sightings an obstacle's velocity is estimated from"
     )
     max_constraints: int = option(4, "nearest obstacles each robot keeps a barrier to")
+    spare_speed: float = option(
+        0.1, "headings kept while escaping leave this much speed to spare (m/s)"
+    )
 
 
 class ObstacleVelocityEstimator:
@@ -181,6 +184,33 @@ def filter_velocity(
     return candidates[np.arange(count), choice]
 
 
+def keep_in_cone(
+    velocity: NDArray,
+    normals: NDArray,
+    bounds: NDArray,
+    active: NDArray,
+    cap: float,
+    spare: float,
+) -> NDArray:
+    """Where the nearest barrier demands moving away (``b > 0``), tilt the velocity toward
+    its normal until every heading between it and the normal can still meet the barrier by
+    driving straight: ``|n . e| >= (b + spare) / cap``. A robot turning toward such a command
+    (or, backing up, toward its reverse) never passes through the headings at right angles
+    to the obstacle, where its wheels cannot move it away."""
+    normal, bound = normals[:, 0], np.where(active[:, 0], bounds[:, 0], -np.inf)
+    tangent = np.stack([-normal[:, 1], normal[:, 0]], axis=1)
+    away = np.einsum("nd,nd->n", velocity, normal)
+    across = np.einsum("nd,nd->n", velocity, tangent)
+    cosine = np.clip((bound + spare) / cap, 0.0, 1.0)
+    tan_limit = np.sqrt(np.maximum(1.0 - cosine**2, 0.0)) / np.maximum(cosine, _EPS)
+    room = np.maximum(away, 0.0) * tan_limit
+    tilted = np.clip(across, -room, room)
+    demanding = bound > 0
+    return np.where(
+        demanding[:, None], away[:, None] * normal + tilted[:, None] * tangent, velocity
+    )
+
+
 def forward_limits(
     headings: NDArray, normals: NDArray, bounds: NDArray, active: NDArray, cap: float
 ) -> tuple[NDArray, NDArray]:
@@ -259,7 +289,14 @@ class SafetyLayer:
             velocity[near], normals, gaps, velocities, active, self.options.route_distance
         )
         safe = velocity.copy()
-        safe[near] = filter_velocity(routed, normals, bounds, active, cap)
+        safe[near] = keep_in_cone(
+            filter_velocity(routed, normals, bounds, active, cap),
+            normals,
+            bounds,
+            active,
+            cap,
+            self.options.spare_speed,
+        )
         low = np.full(self.robot_count, -np.inf)
         high = np.full(self.robot_count, np.inf)
         low[near], high[near] = forward_limits(headings[near], normals, bounds, active, cap)
