@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import signal
 import sys
 from collections.abc import Sequence
 
 from ehgrn import __version__
 from ehgrn.errors import InputError, SimulationError
-from ehgrn.observers.overlay import SNAPSHOT_SIZE
+
+SNAPSHOT_SIZE = (960, 720)  # = ehgrn.observers.overlay.SNAPSHOT_SIZE (kept light to import)
+#: Largest snapshot side (pixels): OSMesa renders 4096 x 4096 in about 10 s a frame.
+MAX_SNAPSHOT_SIDE = 4096
 
 
 def _times(text: str) -> list[float]:
@@ -17,9 +22,19 @@ def _times(text: str) -> list[float]:
         times = [float(item) for item in text.split(",") if item.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be comma-separated seconds, got {text!r}") from None
-    if not times or any(t < 0 or t != t for t in times):
-        raise argparse.ArgumentTypeError(f"must be non-negative seconds, got {text!r}")
+    if not times or any(t < 0 or not math.isfinite(t) for t in times):
+        raise argparse.ArgumentTypeError(f"must be finite non-negative seconds, got {text!r}")
     return times
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -27,9 +42,18 @@ def _size(text: str) -> tuple[int, int]:
         width, height = (int(part) for part in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be WIDTHxHEIGHT, got {text!r}") from None
-    if not (16 <= width <= 8192 and 16 <= height <= 8192):
-        raise argparse.ArgumentTypeError(f"must be 16-8192 pixels each way, got {text!r}")
+    side = MAX_SNAPSHOT_SIDE
+    if not (16 <= width <= side and 16 <= height <= side):
+        raise argparse.ArgumentTypeError(f"must be 16-{side} pixels each way, got {text!r}")
     return width, height
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors as one line (contract: one line, exit 2), not usage plus error."""
+
+    def error(self, message: str) -> None:
+        print(f"ehgrn: command line: {self.prog}: {' '.join(message.split())}", file=sys.stderr)
+        raise SystemExit(2)
 
 
 def _pattern(arguments: argparse.Namespace) -> int:
@@ -51,6 +75,7 @@ def _pattern(arguments: argparse.Namespace) -> int:
 
 def _run(arguments: argparse.Namespace) -> int:
     from ehgrn.jobs import run_job
+    from ehgrn.overrides import parse_assignment
 
     metrics = run_job(
         arguments.scene,
@@ -60,6 +85,9 @@ def _run(arguments: argparse.Namespace) -> int:
         arguments.snapshot_dir,
         snapshot_size=arguments.snapshot_size,
         progress=sys.stderr.isatty(),
+        overrides=dict(parse_assignment(item) for item in arguments.set),
+        live=arguments.live,
+        pace=arguments.pace,
     )
     keys = (
         "entrapment_ratio",
@@ -92,6 +120,13 @@ def _metrics(arguments: argparse.Namespace) -> int:
     from ehgrn.jobs import metrics_job
 
     print(json.dumps(metrics_job(arguments.log, arguments.json), indent=2))
+    return 0
+
+
+def _recover(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import recover_job
+
+    print(json.dumps(recover_job(arguments.log, arguments.output)))
     return 0
 
 
@@ -163,9 +198,7 @@ def _add_family(commands) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="ehgrn", description="EH-GRN swarm entrapment on MuJoCo physics."
-    )
+    parser = _Parser(prog="ehgrn", description="EH-GRN swarm entrapment on MuJoCo physics.")
     parser.add_argument("--version", action="version", version=f"ehgrn {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -173,7 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
         "pattern", help="run the upper layer alone on a scene's targets and obstacles"
     )
     pattern.add_argument("scene", help="scene file (TOML)")
-    pattern.add_argument("--time", type=float, default=0.0, help="scene time in s (default 0)")
+    pattern.add_argument("--time", type=_finite, default=0.0, help="scene time in s (default 0)")
     pattern.add_argument(
         "--params", help="'default', 'paper' or a parameter JSON file (default: the scene's)"
     )
@@ -193,6 +226,25 @@ def build_parser() -> argparse.ArgumentParser:
         default=SNAPSHOT_SIZE,
         metavar="WxH",
         help="snapshot resolution in pixels (default {}x{})".format(*SNAPSHOT_SIZE),
+    )
+    run.add_argument(
+        "--live",
+        nargs="?",
+        const="127.0.0.1:8765",
+        metavar="HOST:PORT",
+        help="serve the run to Foxglove while it simulates (default 127.0.0.1:8765)",
+    )
+    run.add_argument(
+        "--pace",
+        type=float,
+        help="hold the run at this multiple of real time (default 1 with --live, else unpaced)",
+    )
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override a dotted scene field, e.g. swarm.count=40 (TOML value; repeatable)",
     )
     run.set_defaults(handler=_run)
 
@@ -228,28 +280,116 @@ def build_parser() -> argparse.ArgumentParser:
     evolve.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     evolve.set_defaults(handler=_evolve)
 
+    recover = commands.add_parser(
+        "recover", help="rewrite an unfinished or damaged log as a finished, indexed one"
+    )
+    recover.add_argument("log", help="MCAP log to read (as far as it is readable)")
+    recover.add_argument("output", help="finished MCAP log to write")
+    recover.set_defaults(handler=_recover)
+
     export = commands.add_parser("export", help="write a scene's assembled MuJoCo model as MJCF")
     export.add_argument("scene", help="scene file (TOML)")
     export.add_argument("-o", "--output", required=True, help="MJCF file to write")
     export.set_defaults(handler=_export)
 
     _add_family(commands)
+    _add_sweep_commands(commands)
     return parser
 
 
+# Sweeps (contract sections 6 and 9) ------------------------------------------------------
+def _sweep(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import sweep_job
+
+    summary = sweep_job(
+        arguments.sweep,
+        arguments.out,
+        arguments.workers,
+        arguments.ray,
+        arguments.resume,
+        arguments.run_timeout,
+        arguments.logs,
+        progress=sys.stderr.isatty(),
+    )
+    keys = ("runs", "succeeded", "failed", "success_rate")
+    print(json.dumps({key: summary[key] for key in keys}))
+    return 0
+
+
+def _sweep_report(arguments: argparse.Namespace) -> int:
+    from ehgrn.jobs import sweep_report_job
+
+    plot = arguments.plot
+    if plot == "":
+        plot = f"{arguments.directory}/report.png"
+    print(sweep_report_job(arguments.directory, arguments.by, plot))
+    return 0
+
+
+def _add_sweep_commands(commands) -> None:
+    sweep = commands.add_parser("sweep", help="run every scene x grid x seed combination")
+    sweep.add_argument("sweep", help="sweep file (TOML)")
+    sweep.add_argument("--out", required=True, help="results folder")
+    sweep.add_argument("--workers", type=int, help="local processes (default: the CPU count)")
+    sweep.add_argument(
+        "--ray",
+        nargs="?",
+        const="",
+        metavar="ADDRESS",
+        help="run on Ray: no address starts a local instance, ADDRESS joins a cluster",
+    )
+    sweep.add_argument("--resume", action="store_true", help="run only the rows still missing")
+    sweep.add_argument(
+        "--run-timeout", type=float, metavar="S", help="a run longer than S s becomes an error row"
+    )
+    sweep.add_argument(
+        "--logs", action="store_true", help="keep each run's log as DIR/logs/RUN.mcap"
+    )
+    sweep.set_defaults(handler=_sweep)
+
+    report = commands.add_parser("sweep-report", help="a sweep's results table, grouped")
+    report.add_argument("directory", help="the sweep's --out folder")
+    report.add_argument(
+        "--by", help="group by this column (a grid field, scene or seed; several: a,b)"
+    )
+    report.add_argument(
+        "--plot",
+        nargs="?",
+        const="",
+        metavar="FILE",
+        help="also draw success rate and metrics against --by (default FILE: DIR/report.png)",
+    )
+    report.set_defaults(handler=_sweep_report)
+
+
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    arguments = build_parser().parse_args(argv)
+    """Run one command. SIGTERM is Ctrl-C from the first instant (exit 130)."""
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
+        arguments = build_parser().parse_args(argv)
         return arguments.handler(arguments)
     except InputError as error:
         print(f"ehgrn: {error}", file=sys.stderr)
         return 2
     except SimulationError as error:
-        print(f"ehgrn: {error}", file=sys.stderr)
+        print(f"ehgrn: {' '.join(str(error).split())}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("ehgrn: interrupted", file=sys.stderr)
         return 130
+    except OSError as error:
+        from ehgrn.outputs import disk_full
+
+        where = error.filename or "output"
+        problem = "disk full" if disk_full(error) else error.strerror or str(error)
+        print(f"ehgrn: {where}: {problem}", file=sys.stderr)
+        return 1
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

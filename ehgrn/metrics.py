@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from ehgrn.geometry import pairwise_distances
 
@@ -31,6 +32,8 @@ class MetricSample:
     new_robot_contacts: int
     max_speed_since_last: float
     min_clearance_since_last: float | None
+    #: slots (m) of each held pattern, on samples after a regeneration (else None)
+    pattern_slots: tuple[NDArray, ...] | None = None
     new_obstacle_contacts: int = 0
 
 
@@ -55,6 +58,19 @@ def largest_gaps(positions: NDArray, targets: NDArray, radius: float) -> NDArray
     return np.array(gaps)
 
 
+def min_slot_spacing(samples: Sequence[MetricSample]) -> float | None:
+    """Over the run: smallest distance (m) between two slots of the same pattern (None if no
+    pattern ever had two slots). A KD-tree per pattern, no slot x slot table."""
+    spacings = [
+        float(cKDTree(slots).query(slots, k=2)[0][:, 1].min())
+        for sample in samples
+        if sample.pattern_slots is not None
+        for slots in sample.pattern_slots
+        if len(slots) >= 2
+    ]
+    return min(spacings) if spacings else None
+
+
 def tracking_error(sample: MetricSample) -> float:
     """Mean distance (m) of the active robots to the slots they steer to (NaN: none steer)."""
     steering = sample.active & np.all(np.isfinite(sample.steering_to), axis=1)
@@ -65,6 +81,39 @@ def tracking_error(sample: MetricSample) -> float:
     )
 
 
+#: Largest gap (deg) below which a target counts as caged (contract section 7).
+CAGE_GAP = 90.0
+
+
+def caged(sample: MetricSample, d_max: float) -> bool:
+    """Whether, for every target, the largest angular gap between the robots within
+    2 * d_max of it (as in ``max_gap_deg``) is below ``CAGE_GAP`` degrees."""
+    gaps = largest_gaps(sample.positions, sample.target_positions, 2 * d_max)
+    return bool(np.all(gaps < CAGE_GAP))
+
+
+def sample_metrics(sample: MetricSample, d_min: float, d_max: float) -> dict:
+    """The run's metrics at one sample, for plotting them over time (the ``/metrics``
+    channel): the same functions as ``compute_metrics``, on this sample alone. A metric
+    added later adds its per-sample value here. NaN becomes ``None`` (JSON has no NaN)."""
+    gaps = largest_gaps(sample.positions, sample.target_positions, 2 * d_max)
+    error = tracking_error(sample)
+    return {
+        "time": float(sample.time),
+        "entrapment_ratio": entrapped_fraction(
+            sample.positions, sample.target_positions, d_min, d_max
+        ),
+        "max_gap_deg": float(gaps.max()),
+        "caged": bool(np.all(gaps < CAGE_GAP)),
+        "tracking_error": error if np.isfinite(error) else None,
+        "min_obstacle_clearance": sample.min_clearance_since_last,
+        "pattern_count": int(sample.pattern_count),
+        "robot_contacts": int(sample.new_robot_contacts),
+        "max_speed": float(sample.max_speed_since_last),
+        "min_slot_spacing": min_slot_spacing([sample]),
+    }
+
+
 def compute_metrics(
     samples: Sequence[MetricSample],
     scene_name: str,
@@ -73,8 +122,12 @@ def compute_metrics(
     d_max: float,
     has_obstacles: bool,
     wall_time: float | None = None,
+    complete: bool = True,
 ) -> dict:
-    """Every key of the contract's section 3, plus per-target gaps and time in band."""
+    """Every key of the contract's section 3, plus per-target gaps and time in band.
+
+    A run cut short (``complete`` false, contract section 7) passes its simulated time as
+    ``duration``: the final window is then the last quarter of what was simulated."""
     if not samples:
         raise ValueError("no samples to compute metrics from")
     times = np.array([s.time for s in samples])
@@ -113,9 +166,20 @@ def compute_metrics(
             float(np.nanmean(errors[final])) if np.isfinite(errors[final]).any() else None
         ),
         "convergence_time": convergence,
+        "caged_fraction": float(
+            np.mean(
+                [
+                    caged(s, d_max)
+                    for s, last_window in zip(samples, final, strict=True)
+                    if last_window
+                ]
+            )
+        ),
+        "min_slot_spacing": min_slot_spacing(samples),
         "gap_deg_per_target": [float(g) for g in gaps],
         "time_in_band": float(np.mean(in_band)),
         "samples": len(samples),
+        "complete": bool(complete),
     }
     if wall_time is not None:
         metrics["wall_time"] = float(wall_time)

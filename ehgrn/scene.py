@@ -15,8 +15,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ehgrn.errors import InputError, read_input
-from ehgrn.upper.options import PatternRequirement
+from ehgrn.errors import InputError, check_nesting, read_input
+from ehgrn.upper.grid import check_grid
+from ehgrn.upper.options import PatternRequirement, option
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +40,52 @@ class Obstacle:
     radius: float  # m
 
 
+# Realism (issue 10): noise, the robot profile, fleeing targets ----------------------------
+@dataclass(frozen=True)
+class Noise:
+    """``[noise]``: what separates a robot's estimates from the truth (all 0: ideal robots)."""
+
+    localisation: float = 0.0  # m, std per axis of a robot's own position estimate
+    heading: float = 0.0  # rad, std of its heading estimate
+    sensing: float = 0.0  # m, std per axis of each sensed target, obstacle and neighbour
+    packet_loss: float = 0.0  # probability in [0, 1) that one radio message is lost
+    latency: float = 0.0  # s, radio delay, rounded to whole control periods
+
+
+@dataclass(frozen=True)
+class Profile:
+    """``[swarm] profile``: a robot's limits and its sensors' default noise."""
+
+    max_speed: float  # m/s
+    sensing_range: float  # m
+    comm_range: float  # m
+    noise: Noise
+
+
+#: "paper": the paper's idealised robots. "epuck": a real e-puck (values sourced in
+#: models/README.md): 6.28 rad/s on 20.5 mm wheels, the range-and-bearing board's reach and
+#: noise for sensing and radio.
+PROFILES = {
+    "paper": Profile(max_speed=0.8, sensing_range=10.0, comm_range=5.0, noise=Noise()),
+    "epuck": Profile(
+        max_speed=0.129,
+        sensing_range=0.8,
+        comm_range=0.8,
+        noise=Noise(localisation=0.01, heading=0.02, sensing=0.02, packet_loss=0.1, latency=0.05),
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Evade:
+    """``evade = { speed, range }``: the target flees the robots within ``range`` (m) at up to
+    ``speed`` (m/s) and ignores its path from then on."""
+
+    speed: float
+    range: float
+
+
+# --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Failure:
     """Robots that stop at ``time`` (s) and stay where they are, as obstacles to the rest."""
@@ -57,7 +104,7 @@ def whole_ratio(fast: float, slow: float) -> int | None:
 class Rates:
     """Loop rates (Hz): physics > control > upper layer, each a whole multiple of the next."""
 
-    physics: float = 200.0
+    physics: float = 100.0
     control: float = 20.0
     upper: float = 2.0
     log: float = 10.0
@@ -78,6 +125,30 @@ class Rates:
                 f"{fast} rate {getattr(self, fast):g} Hz"
             )
         return count
+
+
+@dataclass(frozen=True)
+class View:
+    """``[view]``: a fixed snapshot frame. Unset, snapshots frame the targets and the swarm
+    (``observers/framing.py``)."""
+
+    center: tuple[float, float] | None = None  # m, the middle of the picture
+    width: float | None = None  # m, the picture's horizontal extent
+
+
+#: Robot base joint models (docs/model.md, "Base and rate").
+BASES = ("planar", "free")
+
+
+@dataclass(frozen=True)
+class Physics:
+    """How the robots are modelled in MuJoCo (``[physics]``; evidence in models/README.md)."""
+
+    base: str = option(
+        "planar",
+        'robot base joints: "planar" (slide x, y, z and a yaw hinge, no casters) or "free" '
+        "(a free joint on two wheels and two frictionless casters)",
+    )
 
 
 #: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
@@ -104,9 +175,15 @@ class Scene:
     rates: Rates = field(default_factory=Rates)
     failures: tuple[Failure, ...] = ()
     neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
+    noise: Noise = field(default_factory=Noise)
+    profile: str = "paper"
+    slot_rule: str = "claims"  # "claims" (decentralised), "assignment" (central), "nearest"
+    evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
+    physics: Physics = field(default_factory=Physics)
     safety: bool = True  # the obstacle safety layer under the lower layer (lower/safety.py)
     source: str = "<scene>"
     text: str = ""
+    view: View = field(default_factory=View)
 
     def target_positions(self, time: float) -> NDArray:
         """Target positions (T, 2, m) at ``time`` (s); the array is shared while all stand still."""
@@ -265,10 +342,13 @@ def _table_list(root: _Fields, key: str, minimum: int) -> list:
 
 def parse_scene(text: str, source: str = "<scene>") -> Scene:
     """Validate a scene's TOML text; ``source`` names it in errors."""
+    check_nesting(text, source, "toml")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise InputError(source, "toml", f"is not valid TOML ({error})") from None
+    except RecursionError:
+        raise InputError(source, "toml", "nests too deeply to parse") from None
     root = _Fields(data, source, "")
     name = root.string("name", required=True)
     duration = root.number("duration", required=True, positive=True)
@@ -289,18 +369,27 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         raise swarm.fail("spawn", "is required (or give positions)")
     if positions is not None and len(positions) != count:
         raise swarm.fail("positions", f"has {len(positions)} rows but count is {count}")
-    sensing_range = swarm.number("sensing_range", 10.0, positive=True)
-    comm_range = swarm.number("comm_range", 5.0, positive=True)
-    max_speed = swarm.number("max_speed", 0.8, positive=True)
+    profile_name = swarm.string("profile", "paper")
+    if profile_name not in PROFILES:
+        raise swarm.fail("profile", f"must be one of {sorted(PROFILES)}, got {profile_name!r}")
+    profile = PROFILES[profile_name]
+    sensing_range = swarm.number("sensing_range", profile.sensing_range, positive=True)
+    comm_range = swarm.number("comm_range", profile.comm_range, positive=True)
+    max_speed = swarm.number("max_speed", profile.max_speed, positive=True)
+    slot_rule = swarm.string("slot_rule", "claims")
+    if slot_rule not in ("claims", "assignment", "nearest"):
+        raise swarm.fail("slot_rule", f"must be claims, assignment or nearest, got {slot_rule!r}")
     neighbourhood_radius = swarm.number("neighbourhood_radius", NEIGHBOURHOOD_RADIUS, positive=True)
     safety = swarm.boolean("safety", Scene.safety)
     swarm.finish()
 
-    targets = []
+    targets, evade = [], []
     for index, table in enumerate(_table_list(root, "targets", 1)):
         fields = _Fields(table, source, f"targets[{index}]")
+        evade.append(_evade(fields, source, f"targets[{index}].evade"))
         targets.append(_trajectory(fields))
         fields.finish()
+    noise = _noise(root, source, profile.noise)
     obstacles = []
     for index, table in enumerate(_table_list(root, "obstacles", 0)):
         fields = _Fields(table, source, f"obstacles[{index}]")
@@ -334,6 +423,12 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     rates_table.finish()
     _check_rates(rates, source)
 
+    physics_table = _Fields(root.raw("physics", {}), source, "physics")
+    physics = Physics(base=physics_table.string("base", Physics().base))
+    if physics.base not in BASES:
+        raise physics_table.fail("base", f"must be one of {', '.join(BASES)}, got {physics.base!r}")
+    physics_table.finish()
+
     failures = []
     for index, table in enumerate(_table_list(root, "failures", 0)):
         fields = _Fields(table, source, f"failures[{index}]")
@@ -351,8 +446,9 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
             )
         failures.append(Failure(time, tuple(robots)))
         fields.finish()
+    view = _view(_Fields(root.raw("view", {}), source, "view"))
     root.finish()
-    return Scene(
+    scene = Scene(
         name=name,
         duration=duration,
         seed=seed,
@@ -371,10 +467,66 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         rates=rates,
         failures=tuple(failures),
         neighbourhood_radius=neighbourhood_radius,
+        noise=noise,
+        profile=profile_name,
+        slot_rule=slot_rule,
+        evade=tuple(evade) if any(e is not None for e in evade) else (),
+        physics=physics,
         safety=safety,
         source=source,
         text=text,
+        view=view,
     )
+    check_limits(scene)
+    # Upper layer: refuse target layouts whose grid would be too large (ehgrn.upper.grid).
+    check_grid(_target_layouts(tuple(targets), duration), requirement, source=source)
+    return scene
+
+
+def _target_layouts(targets: tuple[Trajectory, ...], duration: float) -> NDArray:
+    """Target positions (S, T, 2) at every path vertex within the run and 64 even times."""
+    vertices = np.concatenate([t.times for t in targets])
+    times = np.union1d(np.linspace(0.0, duration, 65), vertices[vertices <= duration])
+    return np.array([[t.at(time) for t in targets] for time in times], dtype=float)
+
+
+def _noise(root: _Fields, source: str, defaults: Noise) -> Noise:
+    """``[noise]``: each field set overrides the profile's default."""
+    table = _Fields(root.raw("noise", {}), source, "noise")
+    values = {
+        key: table.number(key, getattr(defaults, key), non_negative=True)
+        for key in ("localisation", "heading", "sensing", "packet_loss", "latency")
+    }
+    if values["packet_loss"] >= 1.0:
+        raise table.fail("packet_loss", f"must be in [0, 1), got {values['packet_loss']}")
+    table.finish()
+    return Noise(**values)
+
+
+def _evade(fields: _Fields, source: str, name: str) -> Evade | None:
+    if not fields.has("evade"):
+        return None
+    table = _Fields(fields.raw("evade"), source, name)
+    evade = Evade(
+        speed=table.number("speed", required=True, positive=True),
+        range=table.number("range", required=True, positive=True),
+    )
+    table.finish()
+    return evade
+
+
+def _view(fields: _Fields) -> View:
+    """``[view] center = [x, y], width = w`` (m): both or neither."""
+    if not (fields.has("center") or fields.has("width")):
+        fields.finish()
+        return View()
+    missing = "width" if fields.has("center") else "center"
+    if not fields.has(missing):
+        raise fields.fail(missing, "is required with center and width together")
+    center = _pair(fields, "center")
+    width = fields.number("width", required=True, positive=True)
+    fields.finish()
+    return View((float(center[0]), float(center[1])), width)
 
 
 def _check_rates(rates: Rates, source: str) -> None:
@@ -386,6 +538,103 @@ def _check_rates(rates: Rates, source: str) -> None:
                 f"{getattr(rates, slow):g} Hz must divide {getattr(rates, fast):g} Hz "
                 "a whole number of times",
             )
+
+
+# Limits (issue 13): what cannot run is refused before anything is allocated. -----------------
+#: Largest swarm a scene may ask for (the simulator targets 5000; beyond this, refused).
+MAX_ROBOTS = 20_000
+#: Largest |coordinate|, spawn radius or obstacle radius (m).
+MAX_COORDINATE = 1e4
+#: Longest duration (s) of a scene.
+MAX_DURATION = 1e6
+#: The e-puck's body diameter (m), 2 x ``ehgrn.sim.arena.BODY_RADIUS``.
+BODY_DIAMETER = 0.074
+#: Gap (m) the spawn keeps between robot centres (``ehgrn.sim.arena.spawn_poses``).
+SPAWN_SEPARATION = 0.25
+#: Area fraction of the spawn disc that random placement can fill quickly (random sequential
+#: adsorption jams at 0.547; 0.4 leaves room for the rejection sampler).
+SPAWN_PACKING = 0.4
+
+
+def spawn_capacity(radius: float, separation: float = SPAWN_SEPARATION) -> int:
+    """Robots a spawn disc of ``radius`` (m) holds ``separation`` (m) apart (see SPAWN_PACKING)."""
+    return int(SPAWN_PACKING * (radius / (separation / 2) + 1) ** 2)
+
+
+def check_limits(scene: Scene) -> None:
+    """Refuse sizes that cannot run and scenes whose physics would go wrong, naming the limit."""
+    source = scene.source
+
+    def fail(field: str, problem: str) -> InputError:
+        return InputError(source, field, problem)
+
+    if scene.robot_count > MAX_ROBOTS:
+        raise fail("swarm.count", f"{scene.robot_count} robots; the limit is {MAX_ROBOTS}")
+    if scene.duration > MAX_DURATION:
+        raise fail("duration", f"{scene.duration:g} s; the limit is {MAX_DURATION:g} s")
+    control_period = 1.0 / scene.rates.control
+    if scene.duration < control_period - 1e-12:
+        raise fail(
+            "duration",
+            f"{scene.duration:g} s is shorter than one control step ({control_period:g} s)",
+        )
+    if scene.max_speed * control_period >= BODY_DIAMETER:
+        raise fail(
+            "rates.control_hz",
+            f"at {scene.rates.control:g} Hz a robot at max_speed {scene.max_speed:g} m/s moves "
+            f"{scene.max_speed * control_period:g} m per control step, not less than its "
+            f"{BODY_DIAMETER} m diameter; raise control_hz above "
+            f"{scene.max_speed / BODY_DIAMETER:g} Hz or lower max_speed",
+        )
+    coordinates = [("swarm.spawn.center", scene.spawn_center)]
+    coordinates += [
+        ("swarm.positions", None if scene.positions is None else scene.positions[:, :2])
+    ]
+    coordinates += [(f"targets[{i}]", t.points) for i, t in enumerate(scene.targets)]
+    coordinates += [(f"obstacles[{i}]", o.trajectory.points) for i, o in enumerate(scene.obstacles)]
+    for field_name, values in coordinates:
+        if values is not None and np.any(np.abs(values) > MAX_COORDINATE):
+            raise fail(field_name, f"a coordinate beyond +-{MAX_COORDINATE:g} m (the limit)")
+    if scene.spawn_radius > MAX_COORDINATE:
+        raise fail(
+            "swarm.spawn.radius", f"{scene.spawn_radius:g} m; the limit is {MAX_COORDINATE:g} m"
+        )
+    for index, obstacle in enumerate(scene.obstacles):
+        if obstacle.radius > MAX_COORDINATE:
+            raise fail(f"obstacles[{index}].radius", f"the limit is {MAX_COORDINATE:g} m")
+    if scene.positions is None:
+        capacity = spawn_capacity(scene.spawn_radius)
+        if scene.robot_count > capacity:
+            raise fail(
+                "swarm.spawn.radius",
+                f"a disc of {scene.spawn_radius:g} m holds at most {capacity} robots "
+                f"{SPAWN_SEPARATION} m apart, not {scene.robot_count}",
+            )
+        return
+    _check_positions(scene, fail)
+
+
+def _check_positions(scene: Scene, fail) -> None:
+    """No two robots closer than a body diameter, and none inside an obstacle (KD-tree)."""
+    from scipy.spatial import cKDTree
+
+    points = scene.positions[:, :2]
+    pairs = cKDTree(points).query_pairs(BODY_DIAMETER, output_type="ndarray")
+    if len(pairs):
+        first, second = sorted(int(i) for i in pairs[0])
+        raise fail(
+            "swarm.positions",
+            f"robots {first} and {second} are closer than a body diameter ({BODY_DIAMETER} m)",
+        )
+    if scene.obstacles:
+        centres = scene.obstacle_positions(0.0)
+        for index, (centre, radius) in enumerate(zip(centres, scene.obstacle_radii, strict=True)):
+            inside = np.flatnonzero(np.hypot(*(points - centre).T) < radius + BODY_DIAMETER / 2)
+            if len(inside):
+                raise fail(
+                    "swarm.positions",
+                    f"robot {int(inside[0])} starts inside obstacles[{index}]",
+                )
 
 
 def load_scene(path: str | Path) -> Scene:

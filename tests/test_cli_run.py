@@ -1,3 +1,5 @@
+import json
+
 import mujoco
 import numpy as np
 import pytest
@@ -15,8 +17,15 @@ def test_export_writes_an_mjcf_with_every_robot_target_and_obstacle(tmp_path):
     assert main(["export", str(scene_path), "-o", str(out)]) == 0
     model = mujoco.MjModel.from_xml_path(str(out))
     scene = load_scene(scene_path)
-    free_joints = np.sum(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)
-    assert free_joints == scene.robot_count
+    yaw = mujoco.mjtObj.mjOBJ_JOINT
+    assert all(mujoco.mj_name2id(model, yaw, f"robot{i}/root_yaw") >= 0 for i in range(20))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(
+        model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "spawn")
+    )
+    mujoco.mj_forward(model, data)
+    robot = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "robot0/epuck")
+    assert np.hypot(*data.xpos[robot, :2]) > 1.0, "the spawn keyframe places the robots"
     assert model.nu == 2 * scene.robot_count
     assert model.nmocap == len(scene.targets) + len(scene.obstacles)
     assert model.opt.timestep == pytest.approx(1 / scene.rates.physics)
@@ -71,7 +80,7 @@ def test_snapshot_time_past_the_end_is_refused(write_scene, tmp_path, capsys):
     assert "--snapshots" in capsys.readouterr().err and not folder.exists()
 
 
-def test_a_physics_blow_up_exits_1_and_leaves_no_log_or_metrics(
+def test_a_physics_blow_up_exits_1_keeps_the_log_unfinished_and_writes_no_metrics(
     write_scene, tmp_path, monkeypatch, capsys
 ):
     def diverge(self):
@@ -84,4 +93,7 @@ def test_a_physics_blow_up_exits_1_and_leaves_no_log_or_metrics(
     )
     assert code == 1
     assert "diverged" in capsys.readouterr().err
-    assert not log.exists() and not metrics.exists()
+    assert not metrics.exists()
+    assert main(["metrics", str(log)]) == 0
+    recomputed = json.loads(capsys.readouterr().out)
+    assert recomputed["complete"] is False and recomputed["duration"] < 2.0

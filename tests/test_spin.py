@@ -6,6 +6,7 @@ import numpy as np
 
 from ehgrn.jobs import scene_pattern
 from ehgrn.lower.drive import wheel_speeds
+from ehgrn.lower.grn import LowerLayerOptions
 from ehgrn.scene import parse_scene
 from ehgrn.sim.simulation import Simulation
 
@@ -42,17 +43,29 @@ position = [0.0, 0.0]
 """
 
 
-def test_a_robot_on_its_slot_with_leftover_state_stays_put():
+def _turn_with_leftover_state(lower_options: LowerLayerOptions) -> tuple[float, float]:
+    """Total turn (rad) and final distance to the slot (m) of a lone robot that holds its
+    slot when P is set at right angles to its heading."""
     slot = scene_pattern(parse_scene(SPIN.format(x=0, y=-3))).slots[0]
-    simulation = Simulation(parse_scene(SPIN.format(x=slot[0], y=slot[1])))
-    simulation.controller.internal_state[:] = [[0.0, 0.15]]  # P left over, at right angles
-    simulation.controller.update_patterns(simulation.sense())
+    simulation = Simulation(
+        parse_scene(SPIN.format(x=slot[0], y=slot[1])), lower_options=lower_options
+    )
+    for index in range(20):  # the pattern reaches the robot
+        simulation.control_step(index)
+    assert np.isfinite(simulation.controller.steering_to[0]).all()
+    simulation.controller.internal_state[:] = [[0.0, 0.15]]
     turned, previous = 0.0, simulation.poses()[1][0]
-    for index in range(120):
-        simulation.control_step(index + 1)
+    for index in range(20, 120):
+        simulation.control_step(index)
         heading = simulation.poses()[1][0]
         turned += abs((heading - previous + np.pi) % (2 * np.pi) - np.pi)
         previous = heading
-    # Without the hold zone the robot turned 5 rad chasing the decaying command.
-    assert turned < 1.0
-    assert np.linalg.norm(simulation.poses()[0][0] - slot) < 0.02
+    return turned, float(np.linalg.norm(simulation.poses()[0][0] - slot))
+
+
+def test_a_robot_on_its_slot_with_leftover_state_stays_put():
+    turned, off_slot = _turn_with_leftover_state(LowerLayerOptions())
+    unheld, _ = _turn_with_leftover_state(LowerLayerOptions(hold_distance=0.0))
+    assert unheld > 2.0, "without the hold zone the robot chases the decaying command"
+    assert turned < 0.5 * unheld
+    assert off_slot < 0.02

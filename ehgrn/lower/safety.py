@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.lower.messages import Detections
 from ehgrn.upper.options import option
 
 _EPS = 1e-9
@@ -250,20 +251,20 @@ class SafetyLayer:
         velocity: NDArray,
         positions: NDArray,
         headings: NDArray,
-        obstacle_positions: NDArray,
+        detections: Detections,
         obstacle_radii: NDArray,
-        obstacle_visible: NDArray,
         cap: float,
         period: float,
     ) -> tuple[NDArray, tuple[NDArray, NDArray] | None]:
-        """The safe velocity (N, 2) and the forward-speed limits for ``wheel_speeds``.
-
-        ``obstacle_positions`` (O, 2) or (N, O, 2) as sensed; ``obstacle_visible`` (N, O).
-        """
+        """The safe velocity (N, 2) and the forward-speed limits for ``wheel_speeds``, from
+        each robot's own obstacle detections this step (never what it was told)."""
         obstacles = len(obstacle_radii)
         if obstacles == 0:
             return velocity, None
-        sensed = np.broadcast_to(obstacle_positions, (self.robot_count, obstacles, 2))
+        sensed = np.zeros((self.robot_count, obstacles, 2))
+        obstacle_visible = np.zeros((self.robot_count, obstacles), dtype=bool)
+        sensed[detections.observers, detections.items] = detections.positions
+        obstacle_visible[detections.observers, detections.items] = True
         if self.estimator is None:
             self.estimator = ObstacleVelocityEstimator(
                 self.robot_count, obstacles, self.options.velocity_window
