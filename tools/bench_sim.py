@@ -5,12 +5,14 @@
 For each swarm size: one static target, robots spawned in a disc; the full loop (sensing,
 upper layer at its rate, lower layer, drive, physics, contact bookkeeping) and bare
 ``mj_step`` replaying the wheel commands the full loop gave, control step by control step.
-Also times the paper's Fig. 4 scene end to end.
+Also times the paper's Fig. 4 scene end to end, with the obstacle safety layer
+(``[swarm] safety``, the default) and without it, interleaved in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -102,12 +104,18 @@ def main() -> None:
             flush=True,
         )
     scene = load_scene(ROOT / "scenes" / "fig4_two_targets_moving_obstacle.toml")
-    walls = [Simulation(scene).run().wall_time for _ in range(arguments.repeats)]
-    wall = float(np.median(walls))
-    print(
-        f"\nFig. 4 scene, {scene.robot_count} robots, {scene.duration:g} s: wall {wall:.2f} s, "
-        f"real-time factor {scene.duration / wall:.1f} (median of {arguments.repeats})"
-    )
+    variants = {"with safety layer": scene, "without": dataclasses.replace(scene, safety=False)}
+    walls = {label: [] for label in variants}
+    for _ in range(arguments.repeats):
+        for label, variant in variants.items():
+            walls[label].append(Simulation(variant).run().wall_time)
+    for label, times in walls.items():
+        wall = float(np.median(times))
+        print(
+            f"\nFig. 4 scene {label}, {scene.robot_count} robots, {scene.duration:g} s: wall "
+            f"{wall:.2f} s, real-time factor {scene.duration / wall:.1f} "
+            f"(median of {arguments.repeats})"
+        )
 
 
 if __name__ == "__main__":

@@ -2,9 +2,10 @@
 contract section 6, with a table of the failures and the criteria they miss.
 
     nice -n 5 python tools/run_family.py sweeps/family --out runs/family.jsonl [--workers 2]
+    python tools/run_family.py --sweep runs/family      # the table of an ``ehgrn sweep``
 
 Finished runs are appended to ``--out`` as JSON lines; a second call runs only the missing
-scenes. Until ``ehgrn sweep`` lands this is the family benchmark (docs/metrics.md).
+scenes. ``--sweep DIR`` only prints the table of a finished (or partial) ``ehgrn sweep``.
 """
 
 from __future__ import annotations
@@ -40,10 +41,14 @@ def _run(path: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("family", help="folder of scene files")
-    parser.add_argument("--out", required=True, help="JSON lines, one per finished run")
+    parser.add_argument("family", nargs="?", help="folder of scene files")
+    parser.add_argument("--out", help="JSON lines, one per finished run")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--sweep", help="print the table of this ehgrn sweep output folder")
     arguments = parser.parse_args()
+    if arguments.sweep:
+        report(sweep_rows(Path(arguments.sweep)))
+        return
     out = Path(arguments.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     done = (
@@ -59,6 +64,29 @@ def main() -> None:
             print(Path(row["scene"]).name, row["failed"] or "ok", flush=True)
     rows = [json.loads(line) for line in out.read_text().splitlines()]
     report(rows)
+
+
+def sweep_rows(folder: Path) -> list[dict]:
+    """The rows of an ``ehgrn sweep`` in this script's form (the scene from its text)."""
+    import pyarrow.parquet as parquet
+
+    from ehgrn.scene import parse_scene
+
+    rows = []
+    for record in parquet.read_table(folder / "results.parquet").to_pylist():
+        scene = parse_scene(record["scene_text"], record["scene"])
+        row = {
+            "scene": record["scene"],
+            "robots": scene.robot_count,
+            "targets": len(scene.targets),
+            "obstacles": len(scene.obstacles),
+        }
+        if record.get("error"):
+            row.update(metrics=None, failed=[f"error: {record['error']}"])
+        else:
+            row.update(metrics=record, failed=failed_criteria(record, scene.max_speed))
+        rows.append(row)
+    return rows
 
 
 def report(rows: list[dict]) -> None:
