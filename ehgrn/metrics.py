@@ -34,6 +34,7 @@ class MetricSample:
     min_clearance_since_last: float | None
     #: slots (m) of each held pattern, on samples after a regeneration (else None)
     pattern_slots: tuple[NDArray, ...] | None = None
+    new_obstacle_contacts: int = 0
 
 
 def entrapped_fraction(positions: NDArray, targets: NDArray, d_min: float, d_max: float) -> float:
@@ -159,6 +160,7 @@ def compute_metrics(
             float(min(clearances)) if has_obstacles and clearances else None
         ),
         "robot_collisions": int(sum(s.new_robot_contacts for s in samples)),
+        "obstacle_contacts": int(sum(s.new_obstacle_contacts for s in samples)),
         "max_speed": float(max(s.max_speed_since_last for s in samples)),
         "tracking_error": (
             float(np.nanmean(errors[final])) if np.isfinite(errors[final]).any() else None
@@ -183,6 +185,26 @@ def compute_metrics(
         metrics["wall_time"] = float(wall_time)
         metrics["real_time_factor"] = float(last.time / wall_time) if wall_time > 0 else None
     return metrics
+
+
+def failed_criteria(metrics: dict, max_speed_cap: float) -> list[str]:
+    """The success rule of contract section 6 (docs/metrics.md): the criteria a run's
+    metrics miss; none means it succeeded."""
+    failed = []
+    if not metrics.get("complete", True):
+        failed.append("incomplete")
+    if metrics["entrapment_ratio"] < 0.85:
+        failed.append("entrapment")
+    if metrics["max_gap_deg"] > 90:
+        failed.append("gap")
+    clearance = metrics["min_obstacle_clearance"]
+    if metrics.get("obstacle_contacts", 0) > 0 or (clearance is not None and clearance <= 0):
+        failed.append("obstacle contact")
+    if metrics["robot_collisions"] > 3 * metrics["robots"] / 20:
+        failed.append("collisions")
+    if metrics["max_speed"] > 1.025 * max_speed_cap:
+        failed.append("speed")
+    return failed
 
 
 def intrusion(sample: MetricSample, d_obs_min: float) -> float:

@@ -39,3 +39,4 @@ class Sample:
     estimated_positions: NDArray | None = None  # (N, 2) m, own position estimates
     estimated_headings: NDArray | None = None  # (N,) rad
     radio: dict[str, int] | None = None  # messages sent, lost, delayed since the start
+    new_obstacle_contacts: int = 0  # robot-obstacle touches begun, checked every physics step

@@ -251,6 +251,7 @@ def encode_state(sample: Sample) -> dict:
         "obstacle_radii": np.ascontiguousarray(sample.obstacle_radii),
         "pattern_count": sample.pattern_count,
         "new_robot_contacts": sample.new_robot_contacts,
+        "new_obstacle_contacts": sample.new_obstacle_contacts,
         "max_speed_since_last": sample.max_speed_since_last,
         "min_clearance_since_last": sample.min_clearance_since_last,
         "estimated_positions": _optional(sample.estimated_positions),
@@ -300,6 +301,7 @@ STATE_SCHEMA = {
         "obstacle_radii": {"type": "array"},
         "pattern_count": {"type": "integer"},
         "new_robot_contacts": {"type": "integer"},
+        "new_obstacle_contacts": {"type": "integer"},
         "max_speed_since_last": {"type": "number"},
         "min_clearance_since_last": {"type": ["number", "null"]},
         # issue 10: what the robots believed, beside the truth above
