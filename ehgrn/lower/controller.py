@@ -160,12 +160,9 @@ class SwarmController:
         self._cache: dict[bytes, int] = {}
         self._clusters = ClusterCache()
         self._listened_at: float | None = None
-<<<<<<< HEAD
         self._held_before = (self.pattern_of.copy(), self.claim.copy())
-=======
         if self.safety is not None:
             self.safety.reset()
->>>>>>> refs/heads/robust
 
     # Messages ----------------------------------------------------------------------------
     def _listen(self, sensing: Sensing) -> None:
