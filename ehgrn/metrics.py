@@ -34,6 +34,7 @@ class MetricSample:
     min_clearance_since_last: float | None
     #: slots (m) of each held pattern, on samples after a regeneration (else None)
     pattern_slots: tuple[NDArray, ...] | None = None
+    new_obstacle_contacts: int = 0
 
 
 def entrapped_fraction(positions: NDArray, targets: NDArray, d_min: float, d_max: float) -> float:
@@ -80,6 +81,17 @@ def tracking_error(sample: MetricSample) -> float:
     )
 
 
+#: Largest gap (deg) below which a target counts as caged (contract section 7).
+CAGE_GAP = 90.0
+
+
+def caged(sample: MetricSample, d_max: float) -> bool:
+    """Whether, for every target, the largest angular gap between the robots within
+    2 * d_max of it (as in ``max_gap_deg``) is below ``CAGE_GAP`` degrees."""
+    gaps = largest_gaps(sample.positions, sample.target_positions, 2 * d_max)
+    return bool(np.all(gaps < CAGE_GAP))
+
+
 def sample_metrics(sample: MetricSample, d_min: float, d_max: float) -> dict:
     """The run's metrics at one sample, for plotting them over time (the ``/metrics``
     channel): the same functions as ``compute_metrics``, on this sample alone. A metric
@@ -92,12 +104,13 @@ def sample_metrics(sample: MetricSample, d_min: float, d_max: float) -> dict:
             sample.positions, sample.target_positions, d_min, d_max
         ),
         "max_gap_deg": float(gaps.max()),
-        "caged": bool(np.all(gaps < 90.0)),
+        "caged": bool(np.all(gaps < CAGE_GAP)),
         "tracking_error": error if np.isfinite(error) else None,
         "min_obstacle_clearance": sample.min_clearance_since_last,
         "pattern_count": int(sample.pattern_count),
         "robot_contacts": int(sample.new_robot_contacts),
         "max_speed": float(sample.max_speed_since_last),
+        "min_slot_spacing": min_slot_spacing([sample]),
     }
 
 
@@ -147,11 +160,21 @@ def compute_metrics(
             float(min(clearances)) if has_obstacles and clearances else None
         ),
         "robot_collisions": int(sum(s.new_robot_contacts for s in samples)),
+        "obstacle_contacts": int(sum(s.new_obstacle_contacts for s in samples)),
         "max_speed": float(max(s.max_speed_since_last for s in samples)),
         "tracking_error": (
             float(np.nanmean(errors[final])) if np.isfinite(errors[final]).any() else None
         ),
         "convergence_time": convergence,
+        "caged_fraction": float(
+            np.mean(
+                [
+                    caged(s, d_max)
+                    for s, last_window in zip(samples, final, strict=True)
+                    if last_window
+                ]
+            )
+        ),
         "min_slot_spacing": min_slot_spacing(samples),
         "gap_deg_per_target": [float(g) for g in gaps],
         "time_in_band": float(np.mean(in_band)),
@@ -162,6 +185,26 @@ def compute_metrics(
         metrics["wall_time"] = float(wall_time)
         metrics["real_time_factor"] = float(last.time / wall_time) if wall_time > 0 else None
     return metrics
+
+
+def failed_criteria(metrics: dict, max_speed_cap: float) -> list[str]:
+    """The success rule of contract section 6 (docs/metrics.md): the criteria a run's
+    metrics miss; none means it succeeded."""
+    failed = []
+    if not metrics.get("complete", True):
+        failed.append("incomplete")
+    if metrics["entrapment_ratio"] < 0.85:
+        failed.append("entrapment")
+    if metrics["max_gap_deg"] > 90:
+        failed.append("gap")
+    clearance = metrics["min_obstacle_clearance"]
+    if metrics.get("obstacle_contacts", 0) > 0 or (clearance is not None and clearance <= 0):
+        failed.append("obstacle contact")
+    if metrics["robot_collisions"] > 3 * metrics["robots"] / 20:
+        failed.append("collisions")
+    if metrics["max_speed"] > 1.025 * max_speed_cap:
+        failed.append("speed")
+    return failed
 
 
 def intrusion(sample: MetricSample, d_obs_min: float) -> float:

@@ -1,4 +1,5 @@
 import json
+import os
 import subprocess
 import sys
 
@@ -46,6 +47,7 @@ def test_every_evaluated_genome_is_decoded_within_bounds(monkeypatch):
     assert np.all(evaluated >= LOWER_BOUNDS - 1e-12) and np.all(evaluated <= UPPER_BOUNDS + 1e-12)
 
 
+@pytest.mark.slow  # three evolution runs
 def test_same_seed_reproduces_and_another_seed_differs():
     first, second = evolve(SMALL), evolve(SMALL)
     other = evolve(EvolutionOptions(**{**SMALL.__dict__, "seed": 6}))
@@ -54,12 +56,14 @@ def test_same_seed_reproduces_and_another_seed_differs():
     assert not np.array_equal(first.best_vector, other.best_vector)
 
 
+@pytest.mark.slow  # two evolution runs, one on a process pool
 def test_two_workers_give_the_same_result_as_one():
     one = evolve(SMALL)
     two = evolve(EvolutionOptions(**{**SMALL.__dict__, "workers": 2}))
     assert np.array_equal(one.best_vector, two.best_vector)
 
 
+@pytest.mark.slow  # three evolution runs
 def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
     checkpoint = tmp_path / "run.checkpoint"
     whole = evolve(SMALL)
@@ -143,6 +147,7 @@ def test_result_record_names_the_versions_and_settings():
     assert len(record["training_set"]) == len(TRAINING_SET)
 
 
+@pytest.mark.slow  # CLI subprocesses
 @pytest.mark.parametrize(
     ("content", "field"),
     [("{broken", "params"), ('{"genome": {"format_version": 1, "theta": [9.0]}}', "theta")],
@@ -164,6 +169,7 @@ def test_bad_parameter_file_in_a_scene_exits_2(tmp_path, content, field):
     assert len(process.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow  # a CLI subprocess
 def test_out_of_bounds_theta_is_refused(tmp_path):
     data = {"genome": preset("paper").to_dict()}
     data["genome"]["theta"][7] = 2.5
@@ -215,16 +221,18 @@ def test_ctrl_c_keeps_the_best_genome_and_the_run_resumes(tmp_path):
         "--parents",
         "8",
         "--workers",
-        "1",
+        "2",  # Ctrl-C reaches the workers too: none may print a traceback
         "--out",
         str(out),
     ]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
     deadline = time.monotonic() + 600  # generous: the state is waited for, not a time
     while not checkpoint.exists() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert checkpoint.exists(), "no generation finished"
-    process.send_signal(signal.SIGINT)
+    os.killpg(process.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
     assert b"Traceback" not in stderr and len(stderr.decode().strip().splitlines()) == 1
