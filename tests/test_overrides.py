@@ -102,3 +102,10 @@ def test_a_relative_params_path_resolves_from_the_scene_folder(tmp_path):
     assert scene_pattern(load_scene(scene)).patterns  # from any working folder
     result = ehgrn("pattern", scene, "--params", "mine.json", cwd=tmp_path)
     assert result.returncode == 2 and "--params" in result.stderr  # a CLI path is from cwd
+
+
+def test_an_override_creates_the_noise_table_and_the_scene_judges_its_values():
+    scene = overridden_scene(MINIMAL_SCENE, {"noise.packet_loss": 0.2}, "s.toml")
+    assert scene.noise.packet_loss == 0.2
+    with pytest.raises(InputError, match="noise.packet_loss"):
+        overridden_scene(MINIMAL_SCENE, {"noise.packet_loss": 1.5}, "s.toml")

@@ -88,6 +88,8 @@ def test_local_sweep_writes_one_row_per_run_with_the_contract_columns(local_swee
         (seed, params) for seed in (0, 1) for params in ("default", "paper")
     }
     assert all(row["error"] is None for row in rows)
+    assert all(row["success"] == (not row["failed_criteria"]) for row in rows)
+    assert any("entrapment" in row["failed_criteria"] for row in rows)  # 2 s is too short
     assert read_metadata(out)["ehgrn_sweep_schema_version"] == SCHEMA_VERSION
     summary = json.loads((out / "summary.json").read_text())
     assert summary["runs"] == 12

@@ -15,6 +15,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from ehgrn.metrics import failed_criteria
 from ehgrn.observers.mcap_log import McapLogger
 from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.scene import parse_scene
@@ -22,30 +23,15 @@ from ehgrn.sim.simulation import Simulation
 from ehgrn.sweep.spec import RunSpec
 from ehgrn.upper.genome import genome_from_dict
 
-#: Collisions allowed per 20 robots, and the speed margin over the cap (contract section 6).
-COLLISIONS_PER_20 = 3
-SPEED_MARGIN = 1.025
-MIN_ENTRAPMENT = 0.85
-MAX_GAP_DEG = 90.0
-
 
 class RunTimeout(Exception):
     """The run took longer than ``--run-timeout``."""
 
 
 def succeeded(metrics: dict, max_speed: float) -> bool:
-    """Contract section 6's rule. A missing ``complete`` counts as true and a missing
-    ``obstacle_contacts`` as 0 (older metrics have neither)."""
-    clearance = metrics.get("min_obstacle_clearance")
-    return bool(
-        metrics.get("complete", True)
-        and metrics["entrapment_ratio"] >= MIN_ENTRAPMENT
-        and metrics["max_gap_deg"] <= MAX_GAP_DEG
-        and (metrics.get("obstacle_contacts") or 0) == 0
-        and (clearance is None or clearance > 0)
-        and metrics["robot_collisions"] <= COLLISIONS_PER_20 * metrics["robots"] / 20
-        and metrics["max_speed"] <= SPEED_MARGIN * max_speed
-    )
+    """Contract section 6's rule (``ehgrn.metrics.failed_criteria``); a missing ``complete``
+    counts as true and a missing ``obstacle_contacts`` as 0."""
+    return not failed_criteria(metrics, max_speed)
 
 
 @contextmanager
@@ -103,7 +89,8 @@ def run_one(spec: RunSpec, log_path: str | None = None, timeout: float | None = 
         metrics = dict(metrics)
         metrics["scene_name"] = metrics.pop("scene", None)
         row.update(metrics)
-        row["success"] = succeeded(metrics, spec.max_speed)
+        row["failed_criteria"] = failed_criteria(metrics, spec.max_speed)
+        row["success"] = not row["failed_criteria"]
     except Exception as error:  # every failure is recorded in its row; a log stays, cut short
         row["error"] = _one_line(error)
     row["scene_text"] = spec.scene_text
