@@ -63,7 +63,6 @@ def run_sweep(
     results = Results(directory, sweep.name, sweep.grid_fields, read_rows(directory))
     done = results.done
     todo = [spec for spec in sweep.runs if spec.run not in done]
-    directory.mkdir(parents=True, exist_ok=True)
     if not todo:
         results.write()
         return results
