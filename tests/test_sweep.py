@@ -399,12 +399,20 @@ def descendants(pid: int) -> set[int]:
     return found
 
 
-def alive(pid: int) -> bool:
+def identity(pid: int) -> tuple[int, str] | None:
+    """(pid, start time) of a live process, or None: a reused pid is not the same process."""
     try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     except OSError:
-        return False
-    return state != "Z"
+        return None
+    return None if fields[0] == "Z" else (pid, fields[19])
+
+
+def command(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()[:200]
+    except OSError:
+        return "?"
 
 
 @pytest.mark.slow
@@ -413,15 +421,19 @@ def test_ctrl_c_stops_a_ray_instance_the_sweep_started(tmp_path):
     out = tmp_path / "out"
     process = start_sweep(sweep, out, "--ray")
     wait_for_rows(out, process, deadline_s=300)
-    started = descendants(process.pid)
+    started = {identity(pid) for pid in descendants(process.pid)} - {None}
     assert started  # the Ray instance's processes (GCS, raylet, workers)
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr[-2000:]
+
+    def survivors() -> list[str]:
+        return [command(pid) for pid, start in started if identity(pid) == (pid, start)]
+
     deadline = time.monotonic() + 60
-    while any(alive(pid) for pid in started) and time.monotonic() < deadline:
+    while survivors() and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert not [pid for pid in started if alive(pid)]
+    assert not survivors()
     assert 1 <= len(read_rows(out)) < 24
 
 
