@@ -324,6 +324,8 @@ def _add_sweep_commands(commands) -> None:
         help="also draw success rate and metrics against --by (default FILE: DIR/report.png)",
     )
     report.set_defaults(handler=_sweep_report)
+
+
 def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 

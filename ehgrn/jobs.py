@@ -154,24 +154,28 @@ def run_job(
     metrics = MetricsObserver()
     simulation = Simulation(scene, genome, observers=[metrics])
     server = _start_live(scene, address)
-    if log_path:
-        simulation.observers.append(
-            McapLogger(
-                log_path,
-                scene.text,
-                scene.source,
-                genome.to_dict(),
-                simulation.start_poses,
-                scene.seed,
+    try:
+        if log_path:
+            simulation.observers.append(
+                McapLogger(
+                    log_path,
+                    scene.text,
+                    scene.source,
+                    genome.to_dict(),
+                    simulation.start_poses,
+                    scene.seed,
+                )
             )
-        )
-    if snapshot_times:
-        simulation.observers.append(
-            SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)
-        )
-    _add_pace_and_live(simulation, server, pace)
-    with _sigterm_as_interrupt():
-        simulation.run(progress=progress)
+        if snapshot_times:
+            simulation.observers.append(
+                SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)
+            )
+        _add_pace_and_live(simulation, server, pace)
+        with _sigterm_as_interrupt():
+            simulation.run(progress=progress)
+    finally:
+        if server is not None:  # also when stopped before the run began
+            server.finish()
     if metrics_path:
         write_json(metrics_path, metrics.metrics)
     return metrics.metrics

@@ -204,11 +204,18 @@ def test_ctrl_c_stops_the_live_view_and_finishes_the_log(tmp_path):
         tmp_path, LIVE_SCENE.replace("duration = 5.0", "duration = 600.0"), "--log", str(log)
     )
 
-    async def wait_for_server():
+    async def wait_for_the_first_message():
         socket_ = await connect(port, time.monotonic() + 60)
+        async for frame in socket_:
+            if isinstance(frame, str) and json.loads(frame)["op"] == "advertise":
+                channel = json.loads(frame)["channels"][0]["id"]
+                request = [{"id": 0, "channelId": channel}]
+                await socket_.send(json.dumps({"op": "subscribe", "subscriptions": request}))
+            elif isinstance(frame, bytes) and frame[0] == MESSAGE_DATA:
+                break
         await socket_.close()
 
-    asyncio.run(wait_for_server())
+    asyncio.run(wait_for_the_first_message())
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr.decode()

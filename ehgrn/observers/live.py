@@ -79,21 +79,20 @@ class LiveServer:
                 "command line", "--live", f"cannot serve on {host}:{port} ({error})"
             ) from None
         self.address = f"{host}:{self.server.port}"
-        self._channels = [
-            (
-                spec,
-                foxglove.Channel(
-                    spec.topic,
-                    schema=foxglove.Schema(
-                        name=spec.schema_name, encoding="jsonschema", data=spec.schema_text
-                    ),
-                    message_encoding="json",
-                    context=self._context,
-                ),
-            )
-            for spec in channels
-        ]
         self._stopped = False
+        self._channels = []
+        try:
+            for spec in channels:
+                schema = foxglove.Schema(
+                    name=spec.schema_name, encoding="jsonschema", data=spec.schema_text
+                )
+                channel = foxglove.Channel(
+                    spec.topic, schema=schema, message_encoding="json", context=self._context
+                )
+                self._channels.append((spec, channel))
+        except BaseException:  # Ctrl-C here too: no server left running
+            self.finish()
+            raise
 
     # Observer ----------------------------------------------------------------------------
     def start(self, simulation) -> None:
