@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from ehgrn.errors import InputError, check_nesting, read_input
 from ehgrn.upper.grid import check_grid
-from ehgrn.upper.options import PatternRequirement
+from ehgrn.upper.options import PatternRequirement, option
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,6 +40,55 @@ class Obstacle:
     radius: float  # m
 
 
+# Realism (issue 10): noise, the robot profile, fleeing targets ----------------------------
+@dataclass(frozen=True)
+class Noise:
+    """``[noise]``: what separates a robot's estimates from the truth (all 0: ideal robots)."""
+
+    localisation: float = 0.0  # m, std per axis of a robot's own position estimate
+    heading: float = 0.0  # rad, std of its heading estimate
+    sensing: float = 0.0  # m, std per axis of each sensed target, obstacle and neighbour
+    packet_loss: float = 0.0  # probability in [0, 1) that one radio message is lost
+    latency: float = 0.0  # s, radio delay, rounded to whole control periods
+
+
+@dataclass(frozen=True)
+class Profile:
+    """``[swarm] profile``: a robot's limits and its sensors' default noise."""
+
+    max_speed: float  # m/s
+    sensing_range: float  # m
+    comm_range: float  # m
+    noise: Noise
+    #: wheel rims are commanded to at most (1 - margin) x the cap (docs/model.md, realism)
+    speed_margin: float = 0.02
+
+
+#: "paper": the paper's idealised robots. "epuck": a real e-puck (values sourced in
+#: models/README.md): 6.28 rad/s on 20.5 mm wheels, the range-and-bearing board's reach and
+#: noise for sensing and radio.
+PROFILES = {
+    "paper": Profile(max_speed=0.8, sensing_range=10.0, comm_range=5.0, noise=Noise()),
+    "epuck": Profile(
+        max_speed=0.129,
+        sensing_range=0.8,
+        comm_range=0.8,
+        noise=Noise(localisation=0.01, heading=0.02, sensing=0.02, packet_loss=0.1, latency=0.05),
+        speed_margin=0.08,
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Evade:
+    """``evade = { speed, range }``: the target flees the robots within ``range`` (m) at up to
+    ``speed`` (m/s) and ignores its path from then on."""
+
+    speed: float
+    range: float
+
+
+# --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Failure:
     """Robots that stop at ``time`` (s) and stay where they are, as obstacles to the rest."""
@@ -58,7 +107,7 @@ def whole_ratio(fast: float, slow: float) -> int | None:
 class Rates:
     """Loop rates (Hz): physics > control > upper layer, each a whole multiple of the next."""
 
-    physics: float = 200.0
+    physics: float = 100.0
     control: float = 20.0
     upper: float = 2.0
     log: float = 10.0
@@ -90,6 +139,21 @@ class View:
     width: float | None = None  # m, the picture's horizontal extent
 
 
+#: Robot base joint models (docs/model.md, "Base and rate").
+BASES = ("planar", "free")
+
+
+@dataclass(frozen=True)
+class Physics:
+    """How the robots are modelled in MuJoCo (``[physics]``; evidence in models/README.md)."""
+
+    base: str = option(
+        "planar",
+        'robot base joints: "planar" (slide x, y, z and a yaw hinge, no casters) or "free" '
+        "(a free joint on two wheels and two frictionless casters)",
+    )
+
+
 #: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
 NEIGHBOURHOOD_RADIUS = 0.4
 
@@ -114,6 +178,12 @@ class Scene:
     rates: Rates = field(default_factory=Rates)
     failures: tuple[Failure, ...] = ()
     neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
+    noise: Noise = field(default_factory=Noise)
+    profile: str = "paper"
+    slot_rule: str = "claims"  # "claims" (decentralised), "assignment" (central), "nearest"
+    evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
+    physics: Physics = field(default_factory=Physics)
+    safety: bool = True  # the obstacle safety layer under the lower layer (lower/safety.py)
     source: str = "<scene>"
     text: str = ""
     view: View = field(default_factory=View)
@@ -302,17 +372,27 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         raise swarm.fail("spawn", "is required (or give positions)")
     if positions is not None and len(positions) != count:
         raise swarm.fail("positions", f"has {len(positions)} rows but count is {count}")
-    sensing_range = swarm.number("sensing_range", 10.0, positive=True)
-    comm_range = swarm.number("comm_range", 5.0, positive=True)
-    max_speed = swarm.number("max_speed", 0.8, positive=True)
+    profile_name = swarm.string("profile", "paper")
+    if profile_name not in PROFILES:
+        raise swarm.fail("profile", f"must be one of {sorted(PROFILES)}, got {profile_name!r}")
+    profile = PROFILES[profile_name]
+    sensing_range = swarm.number("sensing_range", profile.sensing_range, positive=True)
+    comm_range = swarm.number("comm_range", profile.comm_range, positive=True)
+    max_speed = swarm.number("max_speed", profile.max_speed, positive=True)
+    slot_rule = swarm.string("slot_rule", "claims")
+    if slot_rule not in ("claims", "assignment", "nearest"):
+        raise swarm.fail("slot_rule", f"must be claims, assignment or nearest, got {slot_rule!r}")
     neighbourhood_radius = swarm.number("neighbourhood_radius", NEIGHBOURHOOD_RADIUS, positive=True)
+    safety = swarm.boolean("safety", Scene.safety)
     swarm.finish()
 
-    targets = []
+    targets, evade = [], []
     for index, table in enumerate(_table_list(root, "targets", 1)):
         fields = _Fields(table, source, f"targets[{index}]")
+        evade.append(_evade(fields, source, f"targets[{index}].evade"))
         targets.append(_trajectory(fields))
         fields.finish()
+    noise = _noise(root, source, profile.noise)
     obstacles = []
     for index, table in enumerate(_table_list(root, "obstacles", 0)):
         fields = _Fields(table, source, f"obstacles[{index}]")
@@ -345,6 +425,12 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     )
     rates_table.finish()
     _check_rates(rates, source)
+
+    physics_table = _Fields(root.raw("physics", {}), source, "physics")
+    physics = Physics(base=physics_table.string("base", Physics().base))
+    if physics.base not in BASES:
+        raise physics_table.fail("base", f"must be one of {', '.join(BASES)}, got {physics.base!r}")
+    physics_table.finish()
 
     failures = []
     for index, table in enumerate(_table_list(root, "failures", 0)):
@@ -384,6 +470,12 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         rates=rates,
         failures=tuple(failures),
         neighbourhood_radius=neighbourhood_radius,
+        noise=noise,
+        profile=profile_name,
+        slot_rule=slot_rule,
+        evade=tuple(evade) if any(e is not None for e in evade) else (),
+        physics=physics,
+        safety=safety,
         source=source,
         text=text,
         view=view,
@@ -399,6 +491,31 @@ def _target_layouts(targets: tuple[Trajectory, ...], duration: float) -> NDArray
     vertices = np.concatenate([t.times for t in targets])
     times = np.union1d(np.linspace(0.0, duration, 65), vertices[vertices <= duration])
     return np.array([[t.at(time) for t in targets] for time in times], dtype=float)
+
+
+def _noise(root: _Fields, source: str, defaults: Noise) -> Noise:
+    """``[noise]``: each field set overrides the profile's default."""
+    table = _Fields(root.raw("noise", {}), source, "noise")
+    values = {
+        key: table.number(key, getattr(defaults, key), non_negative=True)
+        for key in ("localisation", "heading", "sensing", "packet_loss", "latency")
+    }
+    if values["packet_loss"] >= 1.0:
+        raise table.fail("packet_loss", f"must be in [0, 1), got {values['packet_loss']}")
+    table.finish()
+    return Noise(**values)
+
+
+def _evade(fields: _Fields, source: str, name: str) -> Evade | None:
+    if not fields.has("evade"):
+        return None
+    table = _Fields(fields.raw("evade"), source, name)
+    evade = Evade(
+        speed=table.number("speed", required=True, positive=True),
+        range=table.number("range", required=True, positive=True),
+    )
+    table.finish()
+    return evade
 
 
 def _view(fields: _Fields) -> View:

@@ -15,6 +15,7 @@ def test_minimal_scene_takes_documented_defaults():
     assert scene.sensing_range == 10.0 and scene.comm_range == 5.0
     assert scene.requirement.d_min == 2.0 and scene.params == "default"
     assert scene.obstacles == () and scene.obstacles_in_upper_layer
+    assert scene.physics.base == "planar" and scene.rates.physics == 100.0
 
 
 def test_path_interpolates_and_holds_its_last_point():
@@ -71,6 +72,9 @@ def test_every_shipped_scene_is_valid():
             "> 0",
         ),
         (lambda t: t + "[rates]\ncontrol_hz = 30.0\n", "rates.control_hz", "whole number"),
+        (lambda t: t + '[physics]\nbase = "wheeled"\n', "physics.base", "planar, free"),
+        (lambda t: t + "[physics]\nbase = 3\n", "physics.base", "non-empty string"),
+        (lambda t: t + "[physics]\nsolver = 1\n", "physics.solver", "not a known key"),
         (lambda t: t.replace("[[targets]]\nposition = [0.0, 0.0]\n", ""), "targets", "at least 1"),
         (lambda t: t.replace("count = 4", "count = 2.5"), "swarm.count", "integer"),
         (lambda t: t.replace("count = 4", "count = true"), "swarm.count", "integer"),
@@ -175,3 +179,90 @@ def test_the_last_robot_index_is_a_valid_failure_and_positions_alone_are_accepte
     )
     assert placed.spawn_center is None and placed.positions[3].tolist() == [3.0, 0.0, 0.0]
     assert parse_scene(MINIMAL_SCENE.replace("count = 4", "count = 1")).robot_count == 1
+
+
+def test_load_scene_names_the_file_in_every_error(tmp_path):
+    missing = tmp_path / "nowhere.toml"
+    with pytest.raises(InputError) as caught:
+        load_scene(missing)
+    assert caught.value.field == "scene" and str(caught.value).startswith(f"{missing}: ")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(MINIMAL_SCENE.replace("count = 4", "count = 0"))
+    with pytest.raises(InputError) as caught:
+        load_scene(bad)
+    assert str(caught.value).startswith(f"{bad}: swarm.count: ")
+    good = tmp_path / "good.toml"
+    good.write_text(MINIMAL_SCENE)
+    scene = load_scene(good)
+    assert scene.source == str(good) and scene.text == MINIMAL_SCENE
+
+
+def test_loop_rates_divide_into_whole_steps_or_are_refused():
+    from ehgrn.scene import Rates, whole_ratio
+
+    rates = Rates()
+    assert rates.steps("control", "physics") == 10 and rates.steps("upper", "control") == 10
+    assert rates.steps("log", "physics") == 20
+    assert Rates(physics=300.0, control=30.0).steps("control", "physics") == 10
+    with pytest.raises(ValueError, match="control rate 30 Hz does not divide physics rate 200 Hz"):
+        Rates(control=30.0).steps("control", "physics")
+    assert whole_ratio(200.0, 20.0) == 10 and whole_ratio(20.0, 20.0) == 1
+    assert whole_ratio(200.0, 30.0) is None and whole_ratio(20.0, 200.0) is None
+
+
+def test_obstacles_move_along_their_paths_and_static_ones_stay():
+    scene = parse_scene(
+        MINIMAL_SCENE
+        + "[[obstacles]]\nradius = 0.3\npath = [[0.0, 0.0, 4.0], [4.0, 8.0, 4.0]]\n"
+        + "[[obstacles]]\nposition = [-2.0, 1.0]\n"
+    )
+    assert scene.obstacle_positions(1.0).tolist() == [[2.0, 4.0], [-2.0, 1.0]]
+    assert scene.obstacle_positions(9.0).tolist() == [[8.0, 4.0], [-2.0, 1.0]]
+    assert scene.obstacle_radii.tolist() == [0.3, 0.5]
+    assert parse_scene(MINIMAL_SCENE).obstacle_positions(0.0).shape == (0, 2)
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "problem"),
+    [
+        (lambda t: t + "colour = 3\n", "targets[0].colour", "is not a known key"),
+        (
+            lambda t: t.replace("position = [0.0, 0.0]", ""),
+            "targets[0].position",
+            "give exactly one of position = [x, y] or path = [[t, x, y], ...]",
+        ),
+        (
+            lambda t: t.replace(
+                "position = [0.0, 0.0]", "path = [[1.0, 0.0, 0.0], [1.0, 2.0, 0.0]]"
+            ),
+            "targets[0].path",
+            "times must be strictly increasing",
+        ),
+        (
+            lambda t: t.replace("spawn = { center = [0.0, -6.0], radius = 1.0 }", "positions = 3"),
+            "swarm.positions",
+            "must be a list of at least 1 rows of 3 numbers",
+        ),
+        (
+            lambda t: t.replace("spawn = { center = [0.0, -6.0], radius = 1.0 }", "positions = []"),
+            "swarm.positions",
+            "must be a list of at least 1 rows of 3 numbers",
+        ),
+        (
+            lambda t: t.replace("center = [0.0, -6.0], ", ""),
+            "swarm.spawn.center",
+            "is required",
+        ),
+    ],
+)
+def test_validation_messages_are_exact(edit, field, problem):
+    with pytest.raises(InputError) as caught:
+        parse_scene(edit(MINIMAL_SCENE), "bad.toml")
+    assert caught.value.field == field and caught.value.problem == problem
+
+
+def test_a_path_may_step_by_less_than_a_second():
+    scene = parse_scene(
+        MINIMAL_SCENE.replace("position = [0.0, 0.0]", "path = [[0.0, 0.0, 0.0], [0.5, 1.0, 0.0]]")
+    )
+    assert scene.target_positions(0.25).tolist() == [[0.5, 0.0]]

@@ -44,7 +44,7 @@ class SnapshotObserver:
         self.simulation = simulation
         scene = simulation.scene
         self.renderer = SnapshotRenderer(
-            simulation.model, self.width, self.height, scene.obstacle_radii
+            simulation.render_view()[0], self.width, self.height, scene.obstacle_radii
         )
         self.framer = Framer(scene, simulation.start_poses, self.width / self.height)
         self.pending = list(self.times)
@@ -61,7 +61,8 @@ class SnapshotObserver:
         while self.pending and sample.time >= self.pending[0] - 1e-6:
             requested = self.pending.pop(0)
             path = self.directory / snapshot_name(requested)
-            self.renderer.save(self.simulation.data, overlay, frame, path)
+            _, data = self.simulation.render_view()
+            self.renderer.save(data, overlay, frame, path)
             self.written.append(path)
 
     def finish(self, simulation) -> None:
