@@ -90,10 +90,22 @@ def test_view_must_be_a_table():
 
 
 # The fixed frame ------------------------------------------------------------------------------
-@pytest.mark.parametrize("path", _scenes(), ids=lambda p: p.stem)
+def _known_motion(path) -> bool:
+    return motion_known_in_advance(load_scene(path))
+
+
+def test_a_shipped_scene_with_a_fleeing_target_gets_a_following_frame():
+    fleeing = [path for path in _scenes() if not _known_motion(path)]
+    assert fleeing, "scenes/ holds a fleeing-target scene"
+    for path in fleeing:
+        scene = load_scene(path)
+        start = spawn_poses(scene, np.random.default_rng(scene.seed))
+        assert not Framer(scene, start, ASPECT).fixed
+
+
+@pytest.mark.parametrize("path", [p for p in _scenes() if _known_motion(p)], ids=lambda p: p.stem)
 def test_every_shipped_scene_frames_its_converged_pattern_at_a_third_of_the_width(path):
     scene = load_scene(path)
-    assert motion_known_in_advance(scene)
     frame = _frame_of(scene)
     for time in (0.75 * scene.duration, scene.duration):
         points = _pattern_points(scene, time)

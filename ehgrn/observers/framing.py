@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from ehgrn.observers.overlay import Overlay
 
 MARGIN = 0.5  # m, around everything framed
-MIN_SWARM_SHARE = 0.4  # the converged swarm's least share of the width when the spawn is in
+MIN_SWARM_SHARE = 0.35  # the converged swarm's least share of the width when the spawn is in
 FOLLOW_TIME = 2.0  # s, time constant of a following frame
 FIXED_SAMPLES = 121  # instants of the run at which a fixed frame checks the targets
 
@@ -67,12 +67,13 @@ def motion_known_in_advance(scene) -> bool:
 
 
 def ring_radius(scene) -> float:
-    """How far (m) from its targets a converged swarm sits: mid-band, or further if the
-    band's ring is too short to space every robot by r_n. Robots further out, on their way
-    in, are drawn at the frame's edge."""
+    """How far (m) from its targets a converged swarm sits: in the inner half of the band
+    (d_min + a quarter of the band; the shipped scenes' final patterns reach 2.46 m with
+    d_min = 2, d_max = 4, docs/model.md), or further if that ring is too short to space
+    every robot by r_n. Robots further out, on their way in, are drawn at the frame's edge."""
     requirement = scene.requirement
     spaced = scene.robot_count * scene.neighbourhood_radius / (2 * math.pi)
-    return max((requirement.d_min + requirement.d_max) / 2, spaced)
+    return max(requirement.d_min + (requirement.d_max - requirement.d_min) / 4, spaced)
 
 
 def _disc_extremes(centres: NDArray, radius: NDArray | float) -> NDArray:
