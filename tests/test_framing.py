@@ -110,7 +110,8 @@ def test_every_shipped_scene_frames_its_converged_pattern_at_a_third_of_the_widt
     for time in (0.75 * scene.duration, scene.duration):
         points = _pattern_points(scene, time)
         assert np.ptp(points[:, 0]) >= frame.width / 3
-        assert not frame.outside(points, ASPECT).any()
+        curves = np.vstack([p.curve.samples for p in scene_pattern(scene, time).patterns])
+        assert not frame.outside(curves, ASPECT).any()
         assert not frame.outside(scene.target_positions(time), ASPECT).any()
 
 
@@ -170,6 +171,8 @@ def test_with_a_fleeing_target_the_frame_follows_the_swarm_smoothly():
     scene = parse_scene(MINIMAL_SCENE)
     fleeing = SimpleNamespace(
         requirement=scene.requirement,
+        robot_count=8,
+        neighbourhood_radius=scene.neighbourhood_radius,
         obstacle_radii=np.zeros(0),
         targets=scene.targets,
         evade=(object(),),

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from ehgrn.observers.overlay import Overlay
 
-MARGIN = 0.5  # m, around everything framed
+MARGIN = 0.5  # m, around everything framed (at most half the ring radius, for small scenes)
 MIN_SWARM_SHARE = 0.35  # the converged swarm's least share of the width when the spawn is in
 FOLLOW_TIME = 2.0  # s, time constant of a following frame
 FIXED_SAMPLES = 121  # instants of the run at which a fixed frame checks the targets
@@ -76,6 +76,11 @@ def ring_radius(scene) -> float:
     return max(requirement.d_min + (requirement.d_max - requirement.d_min) / 4, spaced)
 
 
+def margin(scene) -> float:
+    """The margin (m) around a frame's content: ``MARGIN``, or half the ring radius if less."""
+    return min(MARGIN, ring_radius(scene) / 2)
+
+
 def _disc_extremes(centres: NDArray, radius: NDArray | float) -> NDArray:
     """The four axis extremes of every disc, as points."""
     centres = np.asarray(centres, dtype=float).reshape(-1, 2)
@@ -107,8 +112,9 @@ def fixed_frame(scene, start_poses: NDArray, aspect: float) -> Frame:
             near = gaps <= closeness
             close.append(_disc_extremes(obstacles[near], scene.obstacle_radii[near]))
     core = np.vstack(swarm)
-    frame = frame_around(np.vstack([core, *close]), aspect)
-    with_spawn = frame_around(np.vstack([core, *close, start_poses[:, :2]]), aspect)
+    room = margin(scene)
+    frame = frame_around(np.vstack([core, *close]), aspect, room)
+    with_spawn = frame_around(np.vstack([core, *close, start_poses[:, :2]]), aspect, room)
     converged_width = max(np.ptp(swarm_part[:, 0]) for swarm_part in swarm)
     return with_spawn if converged_width >= MIN_SWARM_SHARE * with_spawn.width else frame
 
@@ -146,8 +152,9 @@ class Framer:
         if self.fixed:
             return self.frame
         points = _followed_points(overlay, self.scene.requirement.d_obs_min, self.radii)
-        least = 2 * (self.scene.requirement.d_max + MARGIN)
-        wanted = frame_around(points, self.aspect)
+        room = margin(self.scene)
+        least = 2 * (self.scene.requirement.d_max + room)
+        wanted = frame_around(points, self.aspect, room)
         wanted = Frame(wanted.center, max(wanted.width, least))
         if self.frame is None or self._time is None:
             self.frame = wanted

@@ -19,6 +19,7 @@ from ehgrn.errors import SimulationError
 from ehgrn.observers.framing import Frame
 from ehgrn.observers.overlay import SNAPSHOT_SIZE, Overlay
 from ehgrn.outputs import atomic_path
+from ehgrn.sim.arena import BODY_RADIUS
 
 ORGANISING = np.array([0.1, 0.45, 0.9, 1.0], dtype=np.float32)
 FOLLOWING = np.array([0.35, 0.75, 0.35, 1.0], dtype=np.float32)
@@ -99,7 +100,7 @@ class SnapshotRenderer:
         distance = camera_distance(frame, self.model.vis.global_.fovy, self.aspect)
         self.camera.lookat[:] = [*frame.center, 0.0]
         self.camera.distance = distance
-        marker = max(0.15, distance * 0.009)
+        marker = max(1.2 * BODY_RADIUS, 0.012 * distance)  # about 10 px whatever the frame
         self.renderer.update_scene(data, camera=self.camera)
         scene = self.renderer.scene
         for curve in overlay.curves:
