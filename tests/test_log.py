@@ -318,7 +318,14 @@ def test_snapshot_shows_the_scene(logged_run):
     assert image.std() > 0.02
 
 
+def _default_sigint() -> None:
+    """A shell that starts the suite in the background makes its children ignore SIGINT;
+    give the run the default a terminal gives, so that Ctrl-C reaches it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_long_run(tmp_path):
+    """Start a 10-hour run and return once its log holds 600 kB (a state, not a delay)."""
     scene = tmp_path / "long.toml"
     scene.write_text(LONG_SCENE)
     log = tmp_path / "long.mcap"
@@ -326,9 +333,12 @@ def _start_long_run(tmp_path):
         [sys.executable, "-m", "ehgrn.cli", "run", str(scene), "--log", str(log)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        preexec_fn=_default_sigint,
     )
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and (not log.exists() or log.stat().st_size < 600_000):
+    deadline = time.monotonic() + 600  # only a guard against a run that never logs
+    while not log.exists() or log.stat().st_size < 600_000:
+        assert process.poll() is None, "the run ended before its log reached 600 kB"
+        assert time.monotonic() < deadline, "the log never reached 600 kB"
         time.sleep(0.2)
     return process, log
 
