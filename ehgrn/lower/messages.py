@@ -184,8 +184,9 @@ class Election:
         memory: float,
     ) -> None:
         """One round: each robot keeps the best of its own claim to lead (if organising),
-        what it held, and what it heard; the best is the smallest fresh leader id, then the
-        freshest heartbeat, then the fewest hops. Its parent is the sender it came from."""
+        what it held, and what it heard; the best is the smallest leader id heard within
+        ``memory`` s, then the fewest hops, then the current parent, then the freshest
+        heartbeat. Its parent is the sender it came from."""
         count = len(self.leader)
         me = np.arange(count)
         rows = [(me, self.leader, self.stamp, self.hop, self.parent)]
@@ -215,8 +216,10 @@ class Election:
         self.stamp[:] = -np.inf
         self.hop[:] = 0
         self.parent[:] = NOBODY
-        switch = parent != self.parent[robot]  # ties keep the current parent: a steady tree
-        best = first_per_group(robot, leader, -stamp, hop, switch, parent)
+        # fewest hops, then the current parent (a lost message does not move the tree: the
+        # robot's own row, heard within the memory, still names it), then the freshest
+        switch = parent != self.parent[robot]
+        best = first_per_group(robot, leader, hop, switch, -stamp, parent)
         chosen = robot[best]
         self.leader[chosen] = leader[best]
         self.stamp[chosen] = stamp[best]
