@@ -154,24 +154,28 @@ def run_job(
     metrics = MetricsObserver()
     simulation = Simulation(scene, genome, observers=[metrics])
     server = _start_live(scene, address)
-    if log_path:
-        simulation.observers.append(
-            McapLogger(
-                log_path,
-                scene.text,
-                scene.source,
-                genome.to_dict(),
-                simulation.start_poses,
-                scene.seed,
+    try:
+        if log_path:
+            simulation.observers.append(
+                McapLogger(
+                    log_path,
+                    scene.text,
+                    scene.source,
+                    genome.to_dict(),
+                    simulation.start_poses,
+                    scene.seed,
+                )
             )
-        )
-    if snapshot_times:
-        simulation.observers.append(
-            SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)
-        )
-    _add_pace_and_live(simulation, server, pace)
-    with _sigterm_as_interrupt():
-        simulation.run(progress=progress)
+        if snapshot_times:
+            simulation.observers.append(
+                SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)
+            )
+        _add_pace_and_live(simulation, server, pace)
+        with _sigterm_as_interrupt():
+            simulation.run(progress=progress)
+    finally:
+        if server is not None:  # also when stopped before the run began
+            server.finish()
     if metrics_path:
         write_json(metrics_path, metrics.metrics)
     return metrics.metrics
@@ -269,6 +273,13 @@ def export_job(scene_path: str | Path, output: str | Path) -> None:
     arena = build_arena(scene, spawn_poses(scene, np.random.default_rng(scene.seed)))
     with atomic_path(output) as temporary:
         temporary.write_text(arena.spec.to_xml())
+
+
+def family_job(out_dir: str | Path, count: int, seed: int, settings=None) -> list[Path]:
+    """Write ``count`` random scenes drawn with ``seed`` (``ehgrn.family``)."""
+    from ehgrn.family import write_family
+
+    return write_family(out_dir, count, seed, settings)
 
 
 def evolve_job(

@@ -137,6 +137,8 @@ class View:
 
     center: tuple[float, float] | None = None  # m, the middle of the picture
     width: float | None = None  # m, the picture's horizontal extent
+
+
 #: Robot base joint models (docs/model.md, "Base and rate").
 BASES = ("planar", "free")
 
@@ -181,6 +183,7 @@ class Scene:
     slot_rule: str = "claims"  # "claims" (decentralised), "assignment" (central), "nearest"
     evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
     physics: Physics = field(default_factory=Physics)
+    safety: bool = True  # the obstacle safety layer under the lower layer (lower/safety.py)
     source: str = "<scene>"
     text: str = ""
     view: View = field(default_factory=View)
@@ -380,6 +383,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     if slot_rule not in ("claims", "assignment", "nearest"):
         raise swarm.fail("slot_rule", f"must be claims, assignment or nearest, got {slot_rule!r}")
     neighbourhood_radius = swarm.number("neighbourhood_radius", NEIGHBOURHOOD_RADIUS, positive=True)
+    safety = swarm.boolean("safety", Scene.safety)
     swarm.finish()
 
     targets, evade = [], []
@@ -471,6 +475,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
         slot_rule=slot_rule,
         evade=tuple(evade) if any(e is not None for e in evade) else (),
         physics=physics,
+        safety=safety,
         source=source,
         text=text,
         view=view,

@@ -88,6 +88,8 @@ def test_local_sweep_writes_one_row_per_run_with_the_contract_columns(local_swee
         (seed, params) for seed in (0, 1) for params in ("default", "paper")
     }
     assert all(row["error"] is None for row in rows)
+    assert all(row["success"] == (not row["failed_criteria"]) for row in rows)
+    assert any("entrapment" in row["failed_criteria"] for row in rows)  # 2 s is too short
     assert read_metadata(out)["ehgrn_sweep_schema_version"] == SCHEMA_VERSION
     summary = json.loads((out / "summary.json").read_text())
     assert summary["runs"] == 12
@@ -264,7 +266,9 @@ def test_a_run_over_its_timeout_becomes_an_error_row(tmp_path):
     results = run_sweep(sweep, tmp_path / "out", workers=1, run_timeout=0.2)
     rows = results.rows
     assert len(rows) == 2
-    assert all("timed out after 0.2 s" in row["error"] and not row["success"] for row in rows)
+    errors = [row["error"] for row in rows]
+    assert all("timed out after 0.2 s" in (e or "") for e in errors), errors
+    assert not any(row["success"] for row in rows)
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["succeeded"] == 0
 
 
@@ -419,3 +423,24 @@ def test_ctrl_c_stops_a_ray_instance_the_sweep_started(tmp_path):
         time.sleep(0.1)
     assert not [pid for pid in started if alive(pid)]
     assert 1 <= len(read_rows(out)) < 24
+
+
+def test_a_worker_that_dies_gives_one_error_row_and_the_sweep_goes_on(tmp_path):
+    sweep = write_tiny_sweep(tmp_path, seeds=(0, 1, 2, 3))
+    out = tmp_path / "out"
+    process = start_sweep(sweep, out)
+    wait_for_rows(out, process)
+    workers = [
+        pid
+        for pid in descendants(process.pid)
+        if b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes()
+        and b"resource_tracker" not in Path(f"/proc/{pid}/cmdline").read_bytes()
+    ]
+    assert len(workers) == 1
+    os.kill(workers[0], signal.SIGKILL)  # as the OOM killer would
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    rows = read_rows(out)
+    assert sorted(row["run"] for row in rows) == sorted(spec.run for spec in load_sweep(sweep).runs)
+    errors = [row["error"] for row in rows if row["error"] is not None]
+    assert errors == ["worker process died (exit code -9)"]

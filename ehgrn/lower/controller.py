@@ -30,6 +30,7 @@ from ehgrn.lower.messages import (
     merge_sightings,
     subtree_counts,
 )
+from ehgrn.lower.safety import SafetyLayer
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import ClusterCache, Pattern, PatternField, generate_patterns
@@ -73,6 +74,9 @@ class ControllerSettings:
     #: Wheel rims are commanded to at most (1 - margin) * max_speed: contact dynamics were
     #: measured to carry the body up to 1 % past its rims (docs/model.md).
     speed_margin: float = 0.02
+    #: The obstacle safety layer under the GRN (``lower.safety``); off: the paper's lower layer.
+    safety: bool = True
+    body_radius: float = 0.037  # m, for the safety layer's barrier
     #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
     message_memory: float = 1.0
     #: rounds the convergecast count must hold still before a leader uses it (it swings
@@ -107,6 +111,7 @@ class SwarmController:
             upper_options or UpperLayerOptions(), slot_spacing=settings.neighbourhood_radius
         )
         self.lower_options = lower_options or LowerLayerOptions()
+        self.safety = SafetyLayer(robot_count, settings.body_radius) if settings.safety else None
         self.target_count, self.obstacle_count = target_count, obstacle_count
         self.reset(np.random.default_rng(0))
 
@@ -156,6 +161,8 @@ class SwarmController:
         self._clusters = ClusterCache()
         self._listened_at: float | None = None
         self._held_before = (self.pattern_of.copy(), self.claim.copy())
+        if self.safety is not None:
+            self.safety.reset()
 
     # Messages ----------------------------------------------------------------------------
     def _listen(self, sensing: Sensing) -> None:
@@ -406,13 +413,28 @@ class SwarmController:
             self.settings.control_period,
         )
         self.internal_state[~sensing.active] = 0.0
+        cap = self.settings.max_speed * (1.0 - self.settings.speed_margin)
+        limits = None
+        if self.safety is not None:
+            velocity, limits = self.safety.filter(
+                velocity,
+                sensing.positions,
+                sensing.headings,
+                sensing.obstacles,
+                sensing.obstacle_radii,
+                cap,
+                self.settings.control_period,
+            )
         left, right = wheel_speeds(
             velocity,
             sensing.headings,
-            self.settings.max_speed * (1.0 - self.settings.speed_margin),
+            cap,
             self.settings.axle_length,
             self.settings.wheel_radius,
             arrival_speed=self.lower_options.arrival_speed,
+            forward_limits=limits,
+            slot_distance=np.hypot(*(sensing.positions - self.steering_to).T),
+            hold_distance=self.lower_options.hold_distance,
         )
         left[~sensing.active] = 0.0
         right[~sensing.active] = 0.0

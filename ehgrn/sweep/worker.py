@@ -1,5 +1,8 @@
 """One run of a sweep, as every executor runs it: scene text in, one results row out.
 
+Everything a run needs is imported with this module, before any run's deadline starts (an
+alarm inside an import would leave a half-imported module behind).
+
 A run that fails (physics blow-up, time-out, any exception) becomes a row with its one-line
 ``error``; the sweep goes on.
 """
@@ -12,13 +15,13 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from ehgrn.metrics import failed_criteria
+from ehgrn.observers.mcap_log import McapLogger
+from ehgrn.observers.metrics_observer import MetricsObserver
+from ehgrn.scene import parse_scene
+from ehgrn.sim.simulation import Simulation
 from ehgrn.sweep.spec import RunSpec
-
-#: Collisions allowed per 20 robots, and the speed margin over the cap (contract section 6).
-COLLISIONS_PER_20 = 3
-SPEED_MARGIN = 1.025
-MIN_ENTRAPMENT = 0.85
-MAX_GAP_DEG = 90.0
+from ehgrn.upper.genome import genome_from_dict
 
 
 class RunTimeout(Exception):
@@ -26,18 +29,9 @@ class RunTimeout(Exception):
 
 
 def succeeded(metrics: dict, max_speed: float) -> bool:
-    """Contract section 6's rule. A missing ``complete`` counts as true and a missing
-    ``obstacle_contacts`` as 0 (older metrics have neither)."""
-    clearance = metrics.get("min_obstacle_clearance")
-    return bool(
-        metrics.get("complete", True)
-        and metrics["entrapment_ratio"] >= MIN_ENTRAPMENT
-        and metrics["max_gap_deg"] <= MAX_GAP_DEG
-        and (metrics.get("obstacle_contacts") or 0) == 0
-        and (clearance is None or clearance > 0)
-        and metrics["robot_collisions"] <= COLLISIONS_PER_20 * metrics["robots"] / 20
-        and metrics["max_speed"] <= SPEED_MARGIN * max_speed
-    )
+    """Contract section 6's rule (``ehgrn.metrics.failed_criteria``); a missing ``complete``
+    counts as true and a missing ``obstacle_contacts`` as 0."""
+    return not failed_criteria(metrics, max_speed)
 
 
 @contextmanager
@@ -66,12 +60,6 @@ def _one_line(error: BaseException) -> str:
 
 def simulate(spec: RunSpec, log_path: str | Path | None = None) -> dict:
     """The metrics of one run; with ``log_path`` its MCAP log is written there."""
-    from ehgrn.observers.mcap_log import McapLogger
-    from ehgrn.observers.metrics_observer import MetricsObserver
-    from ehgrn.scene import parse_scene
-    from ehgrn.sim.simulation import Simulation
-    from ehgrn.upper.genome import genome_from_dict
-
     scene = parse_scene(spec.scene_text, spec.source)
     genome = genome_from_dict(spec.genome, spec.source)
     metrics = MetricsObserver()
@@ -101,7 +89,8 @@ def run_one(spec: RunSpec, log_path: str | None = None, timeout: float | None = 
         metrics = dict(metrics)
         metrics["scene_name"] = metrics.pop("scene", None)
         row.update(metrics)
-        row["success"] = succeeded(metrics, spec.max_speed)
+        row["failed_criteria"] = failed_criteria(metrics, spec.max_speed)
+        row["success"] = not row["failed_criteria"]
     except Exception as error:  # every failure is recorded in its row; a log stays, cut short
         row["error"] = _one_line(error)
     row["scene_text"] = spec.scene_text
