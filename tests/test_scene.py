@@ -262,3 +262,107 @@ def test_a_path_may_step_by_less_than_a_second():
         MINIMAL_SCENE.replace("position = [0.0, 0.0]", "path = [[0.0, 0.0, 0.0], [0.5, 1.0, 0.0]]")
     )
     assert scene.target_positions(0.25).tolist() == [[0.5, 0.0]]
+
+
+_POSITIVE = [
+    (
+        "swarm.neighbourhood_radius",
+        lambda t, v: t.replace("[swarm]", f"[swarm]\nneighbourhood_radius = {v}"),
+    ),
+    ("swarm.max_speed", lambda t, v: t.replace("[swarm]", f"[swarm]\nmax_speed = {v}")),
+    ("swarm.sensing_range", lambda t, v: t.replace("[swarm]", f"[swarm]\nsensing_range = {v}")),
+    ("swarm.spawn.radius", lambda t, v: t.replace("radius = 1.0 }", f"radius = {v} }}")),
+    ("pattern.d_min", lambda t, v: t + f"[pattern]\nd_min = {v}\n"),
+    ("pattern.d_max", lambda t, v: t + f"[pattern]\nd_max = {v}\n"),
+    ("pattern.d_obs_min", lambda t, v: t + f"[pattern]\nd_obs_min = {v}\n"),
+    ("rates.physics_hz", lambda t, v: t + f"[rates]\nphysics_hz = {v}\n"),
+    ("rates.control_hz", lambda t, v: t + f"[rates]\ncontrol_hz = {v}\n"),
+    ("rates.upper_hz", lambda t, v: t + f"[rates]\nupper_hz = {v}\n"),
+    ("rates.log_hz", lambda t, v: t + f"[rates]\nlog_hz = {v}\n"),
+]
+
+
+@pytest.mark.parametrize(("field", "edit"), _POSITIVE, ids=[f for f, _ in _POSITIVE])
+@pytest.mark.parametrize("value", [0.0, -1.0])
+def test_every_positive_number_refuses_zero_and_negatives(field, edit, value):
+    with pytest.raises(InputError) as caught:
+        parse_scene(edit(MINIMAL_SCENE, value), "bad.toml")
+    assert caught.value.field == field and caught.value.problem == f"must be > 0, got {value}"
+
+
+@pytest.mark.parametrize(
+    ("edit", "field"),
+    [
+        (lambda t: t.replace("duration = 2.0\n", ""), "duration"),
+        (lambda t: t.replace("count = 4\n", ""), "swarm.count"),
+        (lambda t: t.replace(", radius = 1.0 }", " }"), "swarm.spawn.radius"),
+        (lambda t: t + "[[failures]]\ntime = 1.0\n", "failures[0].robots"),
+    ],
+)
+def test_every_required_field_says_it_is_required(edit, field):
+    with pytest.raises(InputError) as caught:
+        parse_scene(edit(MINIMAL_SCENE), "bad.toml")
+    assert caught.value.field == field and caught.value.problem == "is required"
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "problem"),
+    [
+        (lambda t: "swarm = 3\n" + t.replace("[swarm]\n", "[crowd]\n"), "swarm", "must be a table"),
+        (lambda t: "rates = 3\n" + t, "rates", "must be a table"),
+        (
+            lambda t: t + "[pattern]\nd_max = 2.0\n",
+            "pattern.d_max",
+            "must exceed d_min (2.0), got 2.0",
+        ),
+        (
+            lambda t: t.replace("spawn = { center = [0.0, -6.0], radius = 1.0 }\n", ""),
+            "swarm.spawn",
+            "is required (or give positions)",
+        ),
+        (
+            lambda t: t.replace("[swarm]", "[swarm]\npositions = " + ROWS),
+            "swarm.spawn",
+            "give spawn or positions, not both",
+        ),
+        (
+            lambda t: t + "[rates]\ncontrol_hz = 30.0\n",
+            "rates.control_hz",
+            "30 Hz must divide 200 Hz a whole number of times",
+        ),
+    ],
+)
+def test_more_validation_messages_are_exact(edit, field, problem):
+    with pytest.raises(InputError) as caught:
+        parse_scene(edit(MINIMAL_SCENE), "bad.toml")
+    assert caught.value.field == field and caught.value.problem == problem
+    assert caught.value.source == "bad.toml"
+
+
+def test_a_full_scene_keeps_every_value_it_was_given():
+    scene = parse_scene(
+        MINIMAL_SCENE.replace("[swarm]", "[swarm]\nneighbourhood_radius = 0.5\nmax_speed = 0.3")
+        + "[pattern]\nd_min = 1.0\nd_max = 1.5\nd_obs_min = 3.0\n"
+        + "[rates]\nphysics_hz = 400.0\ncontrol_hz = 40.0\nupper_hz = 4.0\nlog_hz = 20.0\n"
+        + "[[failures]]\ntime = 0.0\nrobots = [1]\n",
+        "full.toml",
+    )
+    assert scene.name == "minimal" and scene.duration == 2.0 and scene.source == "full.toml"
+    assert scene.spawn_center.tolist() == [0.0, -6.0] and scene.spawn_radius == 1.0
+    assert scene.positions is None and scene.max_speed == 0.3
+    assert scene.neighbourhood_radius == 0.5
+    assert (scene.requirement.d_min, scene.requirement.d_max) == (1.0, 1.5)
+    assert scene.requirement.d_obs_min == 3.0
+    assert (scene.rates.physics, scene.rates.control, scene.rates.upper, scene.rates.log) == (
+        400.0,
+        40.0,
+        4.0,
+        20.0,
+    )
+    assert scene.failures[0].time == 0.0
+    placed = parse_scene(
+        MINIMAL_SCENE.replace(
+            "spawn = { center = [0.0, -6.0], radius = 1.0 }", "positions = " + ROWS
+        )
+    )
+    assert placed.spawn_radius == 0.0 and placed.positions.dtype == np.float64
