@@ -294,5 +294,5 @@ def test_each_robot_is_pulled_toward_its_own_slot_and_a_slotless_one_is_not():
 
 
 def test_diffusion_of_integer_positions_is_still_a_unit_push():
-    pushed = diffusion(np.array([[0, 0]]), np.array([[1, 1]]), np.array([[True]]))
+    pushed = diffusion(np.array([[0, 0]]), np.array([0]), np.array([[1, 1]]))
     assert pushed == pytest.approx(np.array([[-np.sqrt(0.5), -np.sqrt(0.5)]]))

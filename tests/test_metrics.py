@@ -212,7 +212,6 @@ def test_compute_metrics_gives_every_key_with_its_value():
         "max_speed": 0.5,
         "tracking_error": 0.0,
         "convergence_time": 0.0,
-        "caged_fraction": 0.0,  # gaps of exactly 90 degrees: not caged
         "gap_deg_per_target": [pytest.approx(90.0)],
         "time_in_band": 1.0,
         "samples": 2,
