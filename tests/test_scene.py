@@ -200,12 +200,13 @@ def test_load_scene_names_the_file_in_every_error(tmp_path):
 def test_loop_rates_divide_into_whole_steps_or_are_refused():
     from ehgrn.scene import Rates, whole_ratio
 
-    rates = Rates()
+    assert Rates().steps("control", "physics") == 5, "100 Hz physics under 20 Hz control"
+    rates = Rates(physics=200.0)
     assert rates.steps("control", "physics") == 10 and rates.steps("upper", "control") == 10
     assert rates.steps("log", "physics") == 20
     assert Rates(physics=300.0, control=30.0).steps("control", "physics") == 10
     with pytest.raises(ValueError, match="control rate 30 Hz does not divide physics rate 200 Hz"):
-        Rates(control=30.0).steps("control", "physics")
+        Rates(physics=200.0, control=30.0).steps("control", "physics")
     assert whole_ratio(200.0, 20.0) == 10 and whole_ratio(20.0, 20.0) == 1
     assert whole_ratio(200.0, 30.0) is None and whole_ratio(20.0, 200.0) is None
 

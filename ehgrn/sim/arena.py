@@ -208,6 +208,18 @@ def _base_joints(name: str, base: str) -> list[ElementTree.Element]:
     return [*slides, ElementTree.Element("joint", name=f"{name}_yaw", type="hinge", axis="0 0 1")]
 
 
+def arena_memory(count: int) -> int:
+    """Bytes of MuJoCo's per-step arena for ``count`` robots.
+
+    MuJoCo's default estimate grows fast with the model (1.77 GB for 1000 robots, so that
+    5000 could not be allocated on a 24 GB machine), while a converging swarm used 0.4 MB at
+    100 robots and 37 MB at 1000 (``data.maxuse_arena``, 2 s under random wheel commands).
+    100 bytes x N^2, and at least 64 MB, leaves 2.7x that; an overflow stops the run with
+    MuJoCo's error rather than a wrong result.
+    """
+    return max(64 << 20, 100 * count * count)
+
+
 def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
     """Compile the scene's world with robots at ``poses`` (N, 3); ``visual`` keeps the robots'
     visual geoms (for rendering; the physics never needs them)."""
@@ -253,6 +265,7 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
     robot_qpos_size = BASE_QPOS[base] + 2  # base joints, then the two wheels
     spawn = np.zeros(len(poses) * robot_qpos_size)
     spec.add_key(name="spawn", qpos=spawn)
+    spec.memory = arena_memory(len(poses))
     model = spec.compile()
     max_wheel_speed = scene.max_speed / WHEEL_RADIUS  # exact: MJCF text keeps 6 digits
     model.actuator_ctrlrange[:] = [-max_wheel_speed, max_wheel_speed]
