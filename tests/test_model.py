@@ -138,3 +138,22 @@ def test_physics_model_is_lean_and_render_model_is_full():
     assert np.count_nonzero(robot_geoms & (lean.model.geom_contype == 1)) == 2 * 4, (
         "a planar robot touches the floor with its two wheels only"
     )
+
+
+def test_arena_memory_budget_holds_a_crowded_swarm_with_room_to_spare():
+    count, side = 225, 15
+    rows = ", ".join(f"[{0.08 * (i % side)}, {0.08 * (i // side)}, 0.0]" for i in range(count))
+    scene = parse_scene(
+        f'name = "crowd"\nduration = 1.0\n[swarm]\ncount = {count}\npositions = [{rows}]\n'
+        "[[targets]]\nposition = [30.0, 30.0]\n"
+    )
+    arena = build_arena(scene, np.asarray(scene.positions))
+    data = mujoco.MjData(arena.model)
+    mujoco.mj_resetDataKeyframe(arena.model, data, arena.spawn_key)
+    rng = np.random.default_rng(0)
+    for _ in range(40):  # 0.08 m apart: shells 6 mm from touching, random full-speed wheels
+        data.ctrl[:] = rng.uniform(*arena.model.actuator_ctrlrange.T)
+        mujoco.mj_step(arena.model, data, 5)
+    assert data.ncon > 2 * count, "robots push each other, not only the floor"
+    assert data.maxuse_arena < arena.model.narena / 2
+    assert sum(warning.number for warning in data.warning) == 0
