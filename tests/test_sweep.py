@@ -456,3 +456,28 @@ def test_a_worker_that_dies_gives_one_error_row_and_the_sweep_goes_on(tmp_path):
     assert sorted(row["run"] for row in rows) == sorted(spec.run for spec in load_sweep(sweep).runs)
     errors = [row["error"] for row in rows if row["error"] is not None]
     assert errors == ["worker process died (exit code -9)"]
+
+
+def test_a_world_reused_across_seeds_runs_as_a_new_one():
+    """A worker compiles one world per variant; a later seed rewrites only its spawn
+    keyframe, so its run equals one on a freshly built world (and the start differs)."""
+    from ehgrn.observers.metrics_observer import MetricsObserver
+    from ehgrn.scene import parse_scene
+    from ehgrn.sim.simulation import Simulation
+    from ehgrn.sweep.worker import _arena_for
+
+    first = parse_scene(TINY_SCENE.format(index=0, count=5, duration=1.0), "tiny.toml")
+    second = parse_scene(first.text.replace("seed = 0", "seed = 7"), "tiny.toml")
+    shared = _arena_for(first)
+    assert _arena_for(second) is shared
+    Simulation(first, arena=shared).run()
+
+    runs = []
+    for arena in (shared, None):
+        metrics = MetricsObserver()
+        simulation = Simulation(second, observers=[metrics], arena=arena)
+        simulation.run()
+        runs.append((comparable(metrics.metrics), simulation.poses()[0].copy()))
+    assert runs[0][0] == runs[1][0]
+    assert (runs[0][1] == runs[1][1]).all()
+    assert not (Simulation(first).start_poses == Simulation(second).start_poses).all()

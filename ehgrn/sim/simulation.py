@@ -89,12 +89,24 @@ class Simulation:
         upper_options: UpperLayerOptions | None = None,
         lower_options: LowerLayerOptions | None = None,
         observers: Sequence[Observer] = (),
+        arena: Arena | None = None,
     ) -> None:
+        """``arena``: a world already compiled for this scene under another seed (a sweep
+        reuses one across seeds); robots enter it only through its spawn keyframe, which is
+        rewritten here with this seed's start poses, so the run is the same as on a new one."""
         self.scene = scene
         self.genome = genome or resolve_genome(scene.params, scene.source)
         self.rng = np.random.default_rng(scene.seed)
         self.start_poses = spawn_poses(scene, self.rng)
-        self.arena: Arena = build_arena(scene, self.start_poses)
+        if arena is None:
+            arena = build_arena(scene, self.start_poses)
+        else:
+            arena.set_poses(
+                arena.model.key_qpos[arena.spawn_key],
+                self.start_poses[:, :2],
+                self.start_poses[:, 2],
+            )
+        self.arena: Arena = arena
         self.model = self.arena.model
         self.data = mujoco.MjData(self.model)
         rates = scene.rates

@@ -11,14 +11,19 @@ from __future__ import annotations
 
 import signal
 import threading
+import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
+import tomli_w
+
 from ehgrn.metrics import failed_criteria
 from ehgrn.observers.mcap_log import McapLogger
 from ehgrn.observers.metrics_observer import MetricsObserver
-from ehgrn.scene import parse_scene
+from ehgrn.scene import Scene, parse_scene
+from ehgrn.sim.arena import Arena, build_arena, spawn_poses
 from ehgrn.sim.simulation import Simulation
 from ehgrn.sweep.spec import RunSpec
 from ehgrn.upper.genome import genome_from_dict
@@ -58,12 +63,31 @@ def _one_line(error: BaseException) -> str:
     return text if isinstance(error, RunTimeout) else f"{type(error).__name__}: {text}"
 
 
-def simulate(spec: RunSpec, log_path: str | Path | None = None) -> dict:
-    """The metrics of one run; with ``log_path`` its MCAP log is written there."""
+#: Worlds compiled by this worker, by their scene text without its seed (a few variants).
+_ARENAS: dict[str, Arena] = {}
+ARENAS_KEPT = 4
+
+
+def _arena_for(scene: Scene) -> Arena | None:
+    """The world this worker compiled for the same variant under another seed, if any."""
+    table = tomllib.loads(scene.text)
+    table.pop("seed", None)
+    key = tomli_w.dumps(table)
+    if key not in _ARENAS:
+        if len(_ARENAS) >= ARENAS_KEPT:
+            _ARENAS.pop(next(iter(_ARENAS)))
+        _ARENAS[key] = build_arena(scene, spawn_poses(scene, np.random.default_rng(scene.seed)))
+    return _ARENAS[key]
+
+
+def simulate(spec: RunSpec, log_path: str | Path | None = None, reuse: bool = True) -> dict:
+    """The metrics of one run; with ``log_path`` its MCAP log is written there. ``reuse``:
+    build the MuJoCo model once per scene variant and reuse it across seeds."""
     scene = parse_scene(spec.scene_text, spec.source)
     genome = genome_from_dict(spec.genome, spec.source)
     metrics = MetricsObserver()
-    simulation = Simulation(scene, genome, observers=[metrics])
+    arena = _arena_for(scene) if reuse else None
+    simulation = Simulation(scene, genome, observers=[metrics], arena=arena)
     if log_path:
         simulation.observers.append(
             McapLogger(
