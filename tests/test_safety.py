@@ -235,3 +235,18 @@ def test_safety_defaults_on_and_refuses_a_non_boolean():
         parse_scene(MINIMAL_SCENE.replace("[swarm]\n", '[swarm]\nsafety = "yes"\n'), "bad.toml")
     assert caught.value.field == "swarm.safety"
     assert "true or false" in caught.value.problem
+
+
+def test_off_it_is_absent_and_on_it_changes_nothing_far_from_obstacles():
+    """``safety = false`` removes the layer; with it on, robots whose obstacles are far
+    (beyond the filter's reach) move exactly as without it."""
+    text = MINIMAL_SCENE + "[[obstacles]]\nradius = 0.5\nposition = [3.5, -6.0]\n"
+    poses = {}
+    for safety in ("true", "false"):
+        scene = parse_scene(text.replace("[swarm]\n", f"[swarm]\nsafety = {safety}\n"))
+        simulation = Simulation(scene)
+        assert (simulation.controller.safety is None) == (safety == "false")
+        for index in range(30):
+            simulation.control_step(index)
+        poses[safety] = simulation.poses()[0].copy()
+    assert np.array_equal(poses["true"], poses["false"])
