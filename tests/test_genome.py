@@ -169,3 +169,50 @@ def test_options_carry_their_default_and_description():
 
     assert Settings().length == 1.5
     assert describe(Settings) == {"length": "a length (m)"}
+
+
+@pytest.mark.parametrize(
+    ("data", "field", "problem"),
+    [
+        ([1, 2], "genome", "must be a JSON object"),
+        ({"format_version": 2}, "format_version", "must be 1, got 2"),
+        (
+            {**preset("paper").to_dict(), "logic": ["and", "or"]},
+            "logic",
+            "must be a list of 4 entries",
+        ),
+        (
+            {**preset("paper").to_dict(), "logic": "and"},
+            "logic",
+            "must be a list of 4 entries",
+        ),
+        (
+            {**preset("paper").to_dict(), "logic": ["and", "or", "and", 7]},
+            "logic[3]",
+            "must be one of and, or, xor, got 7",
+        ),
+        (
+            {**preset("paper").to_dict(), "regulation": [True] + ["positive"] * 8},
+            "regulation[0]",
+            "must be one of positive, negative, got True",
+        ),
+    ],
+)
+def test_parameter_errors_name_the_source_field_and_problem_exactly(data, field, problem):
+    from ehgrn.upper.genome import genome_from_dict
+
+    with pytest.raises(InputError) as caught:
+        genome_from_dict(data, "p.json")
+    assert (caught.value.source, caught.value.field, caught.value.problem) == (
+        "p.json",
+        field,
+        problem,
+    )
+
+
+def test_integer_codes_are_accepted_for_regulations_and_logics():
+    from ehgrn.upper.genome import genome_from_dict
+
+    data = {**preset("paper").to_dict(), "regulation": [0, 1] * 4 + [1], "logic": [1, 0, 2, 0]}
+    genome = genome_from_dict(data, "p.json")
+    assert genome.regulation.tolist() == [0, 1] * 4 + [1] and genome.logic.tolist() == [1, 0, 2, 0]
