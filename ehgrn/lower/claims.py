@@ -36,6 +36,17 @@ class NeighbourClaims:
     positions: NDArray  # (E, 2), the sender's position estimate
     proposals: NDArray[np.int64]  # (E,), whom the sender proposed to swap with (-1: nobody)
 
+    def subset(self, rows: NDArray[np.int64]) -> NeighbourClaims:
+        """The claims heard on edges ``rows`` only, in that order."""
+        return NeighbourClaims(
+            self.receivers[rows],
+            self.senders[rows],
+            self.points[rows],
+            self.distances[rows],
+            self.positions[rows],
+            self.proposals[rows],
+        )
+
 
 def claim_slots(
     positions: NDArray,

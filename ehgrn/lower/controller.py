@@ -232,13 +232,20 @@ class SwarmController:
             return
         offered = inbox.fields["pattern"]
         # a version still in flight after every robot moved past it is outdated: dropped
-        known = np.isin(offered, np.fromiter(self.patterns, dtype=np.int64))
+        ids = np.fromiter(self.patterns, dtype=np.int64, count=len(self.patterns))
+        order = np.argsort(ids)
+        ids = ids[order]
+        leaders_of = np.fromiter(
+            (self.pattern_leader[int(i)] for i in ids), dtype=np.int64, count=len(ids)
+        )
+        where = np.minimum(np.searchsorted(ids, offered), max(len(ids) - 1, 0))
+        known = (ids[where] == offered) if len(ids) else np.zeros(len(offered), dtype=bool)
         heard = known & active[inbox.receivers]
         if not heard.any():
             return
         receivers, offered = inbox.receivers[heard], offered[heard]
         stamps = inbox.fields["pattern_stamp"][heard]
-        leaders = np.array([self.pattern_leader[int(i)] for i in offered], dtype=np.int64)
+        leaders = leaders_of[where[heard]]
         best = first_per_group(receivers, -stamps, leaders)
         receivers, offered, stamps = receivers[best], offered[best], stamps[best]
         newer = stamps > self.pattern_stamp[receivers]
@@ -265,14 +272,14 @@ class SwarmController:
         self.pattern_stamp[robots] = stamps
 
     def _claimed_points(self, robots: NDArray[np.int64]) -> NDArray:
+        """The position (m) of each robot's claimed slot on the copy it holds (NaN: none)."""
         points = np.full((len(robots), 2), np.nan)
-        for index in np.unique(self.pattern_of[robots]):
-            if index < 0:
-                continue
-            pick = (self.pattern_of[robots] == index) & (self.claim[robots] >= 0)
+        held = self.pattern_of[robots]
+        for index, rows in _groups(held, held >= 0):
             slots = self.patterns[int(index)].slots
+            rows = rows[self.claim[robots[rows]] >= 0]
             if len(slots):
-                points[pick] = slots[np.minimum(self.claim[robots[pick]], len(slots) - 1)]
+                points[rows] = slots[np.minimum(self.claim[robots[rows]], len(slots) - 1)]
         return points
 
     def outbox(self) -> dict[str, NDArray]:
@@ -446,9 +453,12 @@ class SwarmController:
         holding = (self.pattern_of >= 0) & sensing.active
         rule = self.settings.slot_rule
         heard = self._heard_claims() if rule == "claims" else None
-        for index in np.unique(self.pattern_of[holding]):
+        if heard is not None:
+            # each pattern's claim round sees only the claims its own holders heard
+            listening = holding[heard.receivers]
+            heard_by = dict(_groups(self.pattern_of[heard.receivers], listening))
+        for index, group in _groups(self.pattern_of, holding):
             slots = self.patterns[int(index)].slots
-            group = np.flatnonzero(holding & (self.pattern_of == index))
             if len(slots) == 0:
                 continue
             if rule == "claims":
@@ -461,7 +471,7 @@ class SwarmController:
                     group,
                     self.claim[group],
                     slots,
-                    heard,
+                    heard.subset(heard_by.get(index, _NO_ROWS)),
                     self.swap_with[group],
                     steady,
                 )
@@ -518,6 +528,20 @@ class SwarmController:
         observers = np.concatenate([robots.observers, obstacles.observers[near]])
         sources = np.vstack([robots.positions, obstacles.positions[near]])
         return diffusion(positions, observers, sources)
+
+
+_NO_ROWS = np.zeros(0, dtype=np.int64)
+
+
+def _groups(keys: NDArray[np.int64], where: NDArray[np.bool_]):
+    """``(key, rows)`` for each distinct value of ``keys`` among the rows ``where`` is true,
+    ascending by key; ``rows`` ascending (one sort: O(n log n), not one pass per key)."""
+    rows = np.flatnonzero(where)
+    if len(rows) == 0:
+        return iter(())
+    rows = rows[np.argsort(keys[rows], kind="stable")]
+    values, starts = np.unique(keys[rows], return_index=True)
+    return zip(values.tolist(), np.split(rows, starts[1:]), strict=True)
 
 
 def _central_assignment(positions: NDArray, slots: NDArray) -> NDArray[np.int64]:
