@@ -48,6 +48,21 @@ class NeighbourClaims:
         )
 
 
+@dataclass(frozen=True)
+class SlotIndex:
+    """A pattern's slots (S, 2) m with their KD-tree and claim tolerance (m), built once per
+    pattern copy rather than once per round."""
+
+    slots: NDArray
+    tree: cKDTree
+    tolerance: float  # a claim this near a slot is a claim on it
+
+    @classmethod
+    def of(cls, slots: NDArray) -> SlotIndex:
+        tree = cKDTree(slots)
+        return cls(slots, tree, 0.5 * _spacing(slots, tree))
+
+
 def claim_slots(
     positions: NDArray,
     robots: NDArray[np.int64],
@@ -58,6 +73,7 @@ def claim_slots(
     steady: NDArray[np.bool_] | None = None,
     candidates: int = 12,
     swap_gain: float = 0.05,
+    index: SlotIndex | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """One claim round for the robots ``robots`` that hold the pattern with ``slots`` (S, 2).
 
@@ -71,18 +87,19 @@ def claim_slots(
     robot that kept its claim proposes to the neighbour whose claim it would trade most
     profitably (the two robots' total squared distance falls by more than ``swap_gain``
     m^2); when both last messages proposed the same pair, both swap in the same round (each
-    sees both proposals).
+    sees both proposals). ``index``: the same ``slots`` with their tree, if already built.
     """
     count = len(slots)
     if count == 0 or len(robots) == 0:
         none = np.full(len(robots), UNCLAIMED, dtype=np.int64)
         return none, none.copy()
-    tree = cKDTree(slots)
+    index = index or SlotIndex.of(slots)
+    tree, tolerance = index.tree, index.tolerance
     local = np.full(len(positions), -1, dtype=np.int64)
     local[robots] = np.arange(len(robots))
     mine = positions[robots]
-    tolerance = 0.5 * _spacing(slots, tree)  # a claim this near a slot is a claim on it
-    blocked_keys, claimed_keys = _blocked(positions, local, slots, tree, heard, tolerance)
+    heard = _on_slots(heard, local, tree, tolerance)
+    blocked_keys, claimed_keys = _blocked(positions, local, slots, heard)
     k = min(count, candidates)
     best, _ = _choose(mine, tree, claimed_keys, k, fallback=False)
     taken = best < 0  # every slot is claimed: dispute one claimed from farther
@@ -96,25 +113,45 @@ def claim_slots(
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
     if steady is not None:
         keep = keep & steady
-    _, seen = np.unique(claimed_keys, return_counts=True)
-    contested = np.unique(claimed_keys)[seen > 1]  # two neighbours claim it: never swap into it
+    keys, seen = np.unique(claimed_keys, return_counts=True)
+    contested = keys[seen > 1]  # two neighbours claim it: never swap into it
     return _swap(
-        positions,
-        robots,
-        local,
-        claims,
-        keep,
-        previous,
-        slots,
-        tree,
-        heard,
-        swap_gain,
-        tolerance,
-        contested,
+        positions, robots, local, claims, keep, previous, slots, heard, swap_gain, contested
     )
 
 
 UNPROPOSED = -1
+
+
+@dataclass(frozen=True)
+class _SlotClaims:
+    """The claims heard by this pattern's holders that fall on one of its slots: edge k's
+    receiver ``receivers[k]`` heard ``senders[k]`` claim slot ``slots[k]``."""
+
+    receivers: NDArray[np.int64]
+    senders: NDArray[np.int64]
+    slots: NDArray[np.int64]
+    distances: NDArray
+    positions: NDArray
+    proposals: NDArray[np.int64]
+
+
+def _on_slots(
+    heard: NeighbourClaims, local: NDArray[np.int64], tree: cKDTree, tolerance: float
+) -> _SlotClaims:
+    """The heard claims of this pattern's holders on its slots (one tree query for all)."""
+    claimed = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.points), axis=1)
+    gap, slot = tree.query(heard.points[claimed])
+    same = gap <= tolerance
+    rows = np.flatnonzero(claimed)[same]
+    return _SlotClaims(
+        heard.receivers[rows],
+        heard.senders[rows],
+        np.asarray(slot, dtype=np.int64)[same],
+        heard.distances[rows],
+        heard.positions[rows],
+        heard.proposals[rows],
+    )
 
 
 def _swap(
@@ -125,32 +162,17 @@ def _swap(
     settled: NDArray[np.bool_],
     previous: NDArray[np.int64],
     slots: NDArray,
-    tree: cKDTree,
-    heard: NeighbourClaims,
+    heard: _SlotClaims,
     gain: float,
-    tolerance: float,
     contested: NDArray[np.int64],
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     proposals = np.full(len(robots), UNPROPOSED, dtype=np.int64)
-    mine = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.points), axis=1)
-    if not mine.any() or len(slots) < 2:
+    if len(heard.receivers) == 0 or len(slots) < 2:
         return claims, proposals
-    receivers, senders = heard.receivers[mine], heard.senders[mine]
-    row = local[receivers]
-    keep = settled[row]
-    receivers, senders, row = receivers[keep], senders[keep], row[keep]
-    points, others = heard.points[mine][keep], heard.positions[mine][keep]
-    answers = heard.proposals[mine][keep]
-    offset, theirs = tree.query(points)
-    same = offset <= tolerance
-    receivers, senders, row, theirs, others, answers = (
-        receivers[same],
-        senders[same],
-        row[same],
-        theirs[same],
-        others[same],
-        answers[same],
-    )
+    row = local[heard.receivers]
+    keep = np.flatnonzero(settled[row])
+    receivers, senders, row = heard.receivers[keep], heard.senders[keep], row[keep]
+    theirs, others, answers = heard.slots[keep], heard.positions[keep], heard.proposals[keep]
     ours = claims[row]
     here = positions[receivers]
     before = _square(here - slots[ours]) + _square(others - slots[theirs])
@@ -229,25 +251,12 @@ def _nearest_free(
 
 
 def _blocked(
-    positions: NDArray,
-    local: NDArray[np.int64],
-    slots: NDArray,
-    tree: cKDTree,
-    heard: NeighbourClaims,
-    tolerance: float,
-) -> NDArray[np.int64]:
+    positions: NDArray, local: NDArray[np.int64], slots: NDArray, heard: _SlotClaims
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Keys (local robot * S + slot) of the slots a nearer neighbour claims, and of the
     slots any neighbour claims."""
-    mine = local[heard.receivers] >= 0
-    claimed = mine & np.all(np.isfinite(heard.points), axis=1)
-    if not claimed.any():
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    receivers = heard.receivers[claimed]
-    gap, slot = tree.query(heard.points[claimed])
-    same = gap <= tolerance
-    receivers, slot = receivers[same], slot[same]
-    theirs = heard.distances[claimed][same]
-    senders = heard.senders[claimed][same]
+    receivers, slot = heard.receivers, heard.slots
+    theirs, senders = heard.distances, heard.senders
     ours = np.linalg.norm(positions[receivers] - slots[slot], axis=1)
     nearer = (theirs < ours) | ((theirs == ours) & (senders < receivers))
     keys = local[receivers] * len(slots) + slot

@@ -15,9 +15,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
-from scipy.spatial import cKDTree
 
-from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, claim_slots
+from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotIndex, claim_slots
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.lower.messages import (
@@ -152,6 +151,7 @@ class SwarmController:
             ),
         )
         self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
+        self._slot_indices: dict[int, SlotIndex] = {}  # by pattern id, built on first use
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
         self.pattern_leader: dict[int, int] = {}
         self._next_pattern = 0
@@ -263,13 +263,19 @@ class SwarmController:
                 continue
             old = self._claimed_points(movers)
             anchor = np.where(np.isfinite(old), old, self.positions[movers])
-            _, nearest = cKDTree(slots).query(anchor)
+            _, nearest = self._slot_index(int(index)).tree.query(anchor)
             self.claim[movers] = nearest
             self.claim_distance[movers] = np.linalg.norm(
                 self.positions[movers] - slots[nearest], axis=1
             )
         self.pattern_of[robots] = patterns
         self.pattern_stamp[robots] = stamps
+
+    def _slot_index(self, pattern: int) -> SlotIndex:
+        """Pattern ``pattern``'s slots with their KD-tree (built once per pattern copy)."""
+        if pattern not in self._slot_indices:
+            self._slot_indices[pattern] = SlotIndex.of(self.patterns[pattern].slots)
+        return self._slot_indices[pattern]
 
     def _claimed_points(self, robots: NDArray[np.int64]) -> NDArray:
         """The position (m) of each robot's claimed slot on the copy it holds (NaN: none)."""
@@ -346,6 +352,7 @@ class SwarmController:
             del self.patterns[index]
             del self.pattern_targets[index]
             del self.pattern_leader[index]
+            self._slot_indices.pop(index, None)
         self._cache = {key: index for key, index in self._cache.items() if index in live}
 
     def _pattern_index(
@@ -474,11 +481,12 @@ class SwarmController:
                     heard.subset(heard_by.get(index, _NO_ROWS)),
                     self.swap_with[group],
                     steady,
+                    index=self._slot_index(index),
                 )
             elif rule == "assignment":
                 claims = _central_assignment(sensing.positions[group], slots)
             else:
-                _, claims = cKDTree(slots).query(sensing.positions[group])
+                _, claims = self._slot_index(index).tree.query(sensing.positions[group])
             self.claim[group] = claims
             given = claims >= 0
             self.steering_to[group[given]] = slots[claims[given]]
