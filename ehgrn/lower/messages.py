@@ -27,6 +27,7 @@ corrections); robots share one clock.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,6 +55,35 @@ class Detections:
         return len(self.observers)
 
 
+class GatheredFields(Mapping[str, NDArray]):
+    """Per-edge message fields read from the broadcast rows: field ``name`` on edge k is
+    ``outbox[name][rows[k]]``, copied out per edge only when first asked for (a reader that
+    needs a wide field on a few edges reads it through ``outbox`` and ``rows``)."""
+
+    def __init__(self, outbox: Mapping[str, NDArray], rows: NDArray[np.int64]) -> None:
+        self.outbox, self.rows = outbox, rows
+        self._gathered: dict[str, NDArray] = {}
+
+    def __getitem__(self, name: str) -> NDArray:
+        if name not in self._gathered:
+            self._gathered[name] = self.outbox[name][self.rows]
+        return self._gathered[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.outbox)
+
+    def __len__(self) -> int:
+        return len(self.outbox)
+
+
+def _rows_of(fields: Mapping[str, NDArray], name: str) -> tuple[NDArray, NDArray[np.int64]]:
+    """Field ``name`` as (table, rows): edge k carries ``table[rows[k]]``."""
+    if isinstance(fields, GatheredFields):
+        return fields.outbox[name], fields.rows
+    table = fields[name]
+    return table, np.arange(len(table))
+
+
 @dataclass(frozen=True)
 class Inbox:
     """The messages that arrived this round: edge k went from ``senders[k]`` to
@@ -61,7 +91,7 @@ class Inbox:
 
     senders: NDArray[np.int64]
     receivers: NDArray[np.int64]
-    fields: dict[str, NDArray] = field(default_factory=dict)
+    fields: Mapping[str, NDArray] = field(default_factory=dict)
 
     @classmethod
     def empty(cls) -> Inbox:
@@ -89,15 +119,27 @@ def merge_sightings(
     place). ``stamps`` (N, K) s (-inf: unknown), ``positions`` (N, K, 2) m."""
     if len(inbox) == 0 or stamps.shape[1] == 0:
         return
-    heard = inbox.fields[stamp_key]  # (E, K)
-    edge, item = np.nonzero(heard > stamps[inbox.receivers])
+    table, rows = _rows_of(inbox.fields, stamp_key)  # (M, K), (E,)
+    # only the items a sender knows (a finite stamp) can be news: expand those per edge,
+    # in (edge, item) order
+    known_row, known_item = np.nonzero(table > -np.inf)
+    per_row = np.bincount(known_row, minlength=len(table))
+    first_known = np.cumsum(per_row) - per_row
+    per_edge = per_row[rows]
+    edge = np.repeat(np.arange(len(rows)), per_edge)
+    start = np.cumsum(per_edge) - per_edge
+    item = known_item[first_known[rows][edge] + np.arange(len(edge)) - start[edge]]
+    heard = table[rows[edge], item]
+    news = heard > stamps[inbox.receivers[edge], item]
+    edge, item, heard = edge[news], item[news], heard[news]
     if len(edge) == 0:
         return
     receiver = inbox.receivers[edge]
-    best = first_per_group(receiver * stamps.shape[1] + item, -heard[edge, item])
+    best = first_per_group(receiver * stamps.shape[1] + item, -heard)
     edge, item, receiver = edge[best], item[best], receiver[best]
-    stamps[receiver, item] = heard[edge, item]
-    positions[receiver, item] = inbox.fields[position_key][edge, item]
+    stamps[receiver, item] = heard[best]
+    where, position_rows = _rows_of(inbox.fields, position_key)
+    positions[receiver, item] = where[position_rows[edge], item]
 
 
 class NeighbourMemory:

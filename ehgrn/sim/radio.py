@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from ehgrn.lower.messages import Inbox
+from ehgrn.lower.messages import GatheredFields, Inbox
 
 
 @dataclass
@@ -81,7 +81,7 @@ class Radio:
         self.statistics.lost += int(len(kept) - kept.sum())
         if self.latency_rounds > 0:
             self.statistics.delayed += int(kept.sum())
-        fields = {name: value[senders] for name, value in outbox.items()}
+        fields = GatheredFields(outbox, senders)  # the outbox holds this round's copies
         self._queue.append(
             (round_index + 1 + self.latency_rounds, Inbox(senders, receivers, fields))
         )
@@ -95,8 +95,16 @@ class Radio:
             return Inbox.empty()
         if len(due) == 1:
             return due[0]
+        # several rounds' broadcasts stacked, each edge pointing at its own round's rows
+        names = list(due[0].fields)
+        outbox = {name: np.concatenate([d.fields.outbox[name] for d in due]) for name in names}
+        sizes = [len(d.fields.outbox[names[0]]) for d in due]
+        offsets = np.cumsum([0, *sizes[:-1]])
+        rows = np.concatenate(
+            [d.fields.rows + offset for d, offset in zip(due, offsets, strict=True)]
+        )
         return Inbox(
             np.concatenate([d.senders for d in due]),
             np.concatenate([d.receivers for d in due]),
-            {name: np.concatenate([d.fields[name] for d in due]) for name in due[0].fields},
+            GatheredFields(outbox, rows),
         )
