@@ -107,7 +107,7 @@ def claim_slots(
         best[taken], _ = _choose(mine[taken], tree, _rows(blocked_keys, taken, count), k)
     held = (current >= 0) & (current < count)
     held_slot = np.where(held, current, 0)
-    keep = held & ~np.isin(np.arange(len(robots)) * count + held_slot, blocked_keys)
+    keep = held & ~_contains(blocked_keys, np.arange(len(robots)) * count + held_slot)
     claims = np.where(keep, held_slot, best).astype(np.int64)
     if previous is None:
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
@@ -179,7 +179,7 @@ def _swap(
     after = _square(here - slots[theirs]) + _square(others - slots[ours])
     profit = before - after
     worth = (profit > gain) & (theirs != ours)
-    worth &= ~np.isin(row * len(slots) + theirs, contested)
+    worth &= ~_contains(contested, row * len(slots) + theirs)
     if not worth.any():
         return claims, proposals
     row, senders, theirs, profit, answers, receivers = (
@@ -243,7 +243,7 @@ def _nearest_free(
     count = tree.n
     distance, slot = tree.query(mine, k=k)
     distance, slot = distance.reshape(len(mine), k), slot.reshape(len(mine), k)
-    free = ~np.isin(np.arange(len(mine))[:, None] * count + slot, blocked_keys)
+    free = ~_contains(blocked_keys, np.arange(len(mine))[:, None] * count + slot)
     first = np.argmax(free, axis=1)
     rows = np.arange(len(mine))
     found = free[rows, first]
@@ -261,6 +261,15 @@ def _blocked(
     nearer = (theirs < ours) | ((theirs == ours) & (senders < receivers))
     keys = local[receivers] * len(slots) + slot
     return keys[nearer], keys
+
+
+def _contains(keys: NDArray[np.int64], values: NDArray[np.int64]) -> NDArray[np.bool_]:
+    """Whether each of ``values`` is one of ``keys`` (``np.isin``, by a binary search)."""
+    if len(keys) == 0:
+        return np.zeros(np.shape(values), dtype=bool)
+    keys = np.sort(keys)
+    at = np.minimum(np.searchsorted(keys, values), len(keys) - 1)
+    return keys[at] == values
 
 
 def _spacing(slots: NDArray, tree: cKDTree) -> float:
