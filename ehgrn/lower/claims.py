@@ -21,6 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from ehgrn.lower.messages import run_starts
+
 UNCLAIMED = -1
 
 
@@ -198,7 +200,7 @@ def _swap(
     open_offer = ~swapped[row]
     row, senders, profit = row[open_offer], senders[open_offer], profit[open_offer]
     order = np.lexsort((senders, -profit, row))
-    _, first = np.unique(row[order], return_index=True)
+    first = run_starts(row[order])
     proposals[row[order[first]]] = senders[order[first]]
     return claims, proposals
 

@@ -27,6 +27,7 @@ from ehgrn.lower.messages import (
     NeighbourMemory,
     first_per_group,
     merge_sightings,
+    run_starts,
     subtree_counts,
 )
 from ehgrn.lower.safety import SafetyLayer
@@ -548,8 +549,8 @@ def _groups(keys: NDArray[np.int64], where: NDArray[np.bool_]):
     if len(rows) == 0:
         return iter(())
     rows = rows[np.argsort(keys[rows], kind="stable")]
-    values, starts = np.unique(keys[rows], return_index=True)
-    return zip(values.tolist(), np.split(rows, starts[1:]), strict=True)
+    starts = run_starts(keys[rows])
+    return zip(keys[rows[starts]].tolist(), np.split(rows, starts[1:]), strict=True)
 
 
 def _central_assignment(positions: NDArray, slots: NDArray) -> NDArray[np.int64]:

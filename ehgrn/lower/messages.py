@@ -102,14 +102,21 @@ class Inbox:
         return len(self.senders)
 
 
+def run_starts(ordered: NDArray) -> NDArray[np.int64]:
+    """Where each run of equal values starts in the sorted array ``ordered`` (what
+    ``np.unique(ordered, return_index=True)`` gives for it, without sorting again)."""
+    if len(ordered) == 0:
+        return np.zeros(0, dtype=np.int64)
+    return np.flatnonzero(np.concatenate([[True], ordered[1:] != ordered[:-1]]))
+
+
 def first_per_group(groups: NDArray[np.int64], *keys: NDArray) -> NDArray[np.int64]:
     """Index of the best row of each group: rows sorted by ``keys`` (first key most
     significant, ascending), the first row of every distinct group value."""
     if len(groups) == 0:
         return np.zeros(0, dtype=np.int64)
     order = np.lexsort((*reversed(keys), groups))
-    _, first = np.unique(groups[order], return_index=True)
-    return order[first]
+    return order[run_starts(groups[order])]
 
 
 def merge_sightings(
@@ -171,7 +178,9 @@ class NeighbourMemory:
                 else inbox.fields[name]
                 for name in self.names
             }
-            _, newest = np.unique(receivers * self.robot_count + senders, return_index=True)
+            keys = receivers * self.robot_count + senders
+            order = np.argsort(keys, kind="stable")  # a key's first row is the newest
+            newest = order[run_starts(keys[order])]
             self.receivers, self.senders, self.heard = (
                 receivers[newest],
                 senders[newest],
