@@ -258,13 +258,14 @@ class SwarmController:
         changed = self.pattern_of[robots] != patterns
         for index in np.unique(patterns[changed]):
             movers = robots[changed & (patterns == index)]
-            slots = self.patterns[int(index)].slots
+            slot_index = self._slot_index(int(index))
+            slots = slot_index.slots
             if len(slots) == 0:
                 self.claim[movers] = UNCLAIMED
                 continue
             old = self._claimed_points(movers)
             anchor = np.where(np.isfinite(old), old, self.positions[movers])
-            _, nearest = self._slot_index(int(index)).tree.query(anchor)
+            _, nearest = slot_index.tree.query(anchor)
             self.claim[movers] = nearest
             self.claim_distance[movers] = np.linalg.norm(
                 self.positions[movers] - slots[nearest], axis=1
@@ -283,7 +284,7 @@ class SwarmController:
         points = np.full((len(robots), 2), np.nan)
         held = self.pattern_of[robots]
         for index, rows in _groups(held, held >= 0):
-            slots = self.patterns[int(index)].slots
+            slots = self._slot_index(int(index)).slots
             rows = rows[self.claim[robots[rows]] >= 0]
             if len(slots):
                 points[rows] = slots[np.minimum(self.claim[robots[rows]], len(slots) - 1)]
@@ -466,7 +467,7 @@ class SwarmController:
             listening = holding[heard.receivers]
             heard_by = dict(_groups(self.pattern_of[heard.receivers], listening))
         for index, group in _groups(self.pattern_of, holding):
-            slots = self.patterns[int(index)].slots
+            slots = self._slot_index(int(index)).slots
             if len(slots) == 0:
                 continue
             if rule == "claims":
