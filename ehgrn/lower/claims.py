@@ -143,7 +143,9 @@ def _on_slots(
 ) -> _SlotClaims:
     """The heard claims of this pattern's holders on its slots (one tree query for all)."""
     claimed = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.points), axis=1)
-    gap, slot = tree.query(heard.points[claimed])
+    # the bound only prunes the search: a slot within the tolerance is found either way
+    bound = np.nextafter(tolerance, np.inf)
+    gap, slot = tree.query(heard.points[claimed], distance_upper_bound=bound)
     same = gap <= tolerance
     rows = np.flatnonzero(claimed)[same]
     return _SlotClaims(
