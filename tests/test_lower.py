@@ -1,15 +1,20 @@
 """Unit tests of the lower layer's pieces (paper Section III.B), each on a case small enough to
 solve by hand: the drive's speed cap, Eqs. 13-17, the neighbour mask and the slot rules."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step, sigmoid_shape
+from ehgrn.lower.messages import Detections, Inbox
 from ehgrn.lower.slots import nearest_slots
 from ehgrn.upper.genome import preset
 from ehgrn.upper.pattern import Pattern, PatternField
+
+from .realism_helpers import Bench
 
 CAP = 0.8  # m/s
 AXLE = 0.053  # m
@@ -147,8 +152,10 @@ def test_diffusion_sums_unit_vectors_and_ignores_a_neighbour_on_top():
     robot 1 only one at its own position (no direction, no push)."""
     positions = np.array([[0.0, 0.0], [5.0, 5.0]])
     sources = np.array([[1.0, 0.0], [0.0, 3.0], [5.0, 5.0]])
-    mask = np.array([[True, True, False], [False, False, True]])
-    assert diffusion(positions, sources, mask) == pytest.approx(np.array([[-1.0, -1.0], [0, 0]]))
+    observers = np.array([0, 0, 1])
+    assert diffusion(positions, observers, sources) == pytest.approx(
+        np.array([[-1.0, -1.0], [0, 0]])
+    )
 
 
 # The controller's neighbour mask -----------------------------------------------------------
@@ -161,28 +168,39 @@ SETTINGS = ControllerSettings(
 )
 
 
-def _sensing(positions, active=None, obstacles=(), radii=(), links=None, targets=((9.0, 9.0),)):
-    """Dense sensing of a still scene; targets beyond sensing range unless placed near."""
+def _detections(observers, targets, reach, count):
+    gaps = np.linalg.norm(observers[:, None] - targets[None], axis=2)
+    seen, item = np.nonzero(gaps <= reach)
+    return Detections(seen, item, targets[item], count)
+
+
+def _sensing(positions, active=None, obstacles=(), radii=(), targets=((9.0, 9.0),)):
+    """Exact sensing of a still scene (no messages yet); targets beyond sensing range unless
+    placed near; neighbours (working or stopped) within r_n."""
     positions = np.asarray(positions, float)
     count = len(positions)
     active = np.ones(count, bool) if active is None else np.asarray(active)
     obstacles = np.asarray(obstacles, float).reshape(-1, 2)
     targets = np.asarray(targets, float).reshape(-1, 2)
-    if links is None:
-        gaps = np.linalg.norm(positions[:, None] - positions[None], axis=2)
-        links = (gaps <= 5.0) & active[:, None] & active[None, :]
-        np.fill_diagonal(links, False)
+    neighbours = _detections(positions, positions, SETTINGS.neighbourhood_radius, count)
+    own = neighbours.observers == neighbours.items
+    working = active[neighbours.observers] & ~own
+    neighbours = Detections(
+        neighbours.observers[working],
+        neighbours.items[working],
+        neighbours.positions[working],
+        count,
+    )
     return Sensing(
         time=0.0,
         positions=positions,
         headings=np.zeros(count),
         active=active,
-        target_positions=targets,
-        target_visible=np.linalg.norm(positions[:, None] - targets[None], axis=2) <= 3.0,
-        obstacle_positions=obstacles,
+        targets=_detections(positions, targets, 3.0, len(targets)),
+        obstacles=_detections(positions, obstacles, np.inf, len(obstacles)),
         obstacle_radii=np.asarray(radii, float),
-        obstacle_visible=np.ones((count, len(obstacles)), bool),
-        radio_links=np.asarray(links, bool),
+        neighbours=neighbours,
+        inbox=Inbox.empty(),
     )
 
 
@@ -207,7 +225,7 @@ def test_a_stopped_robot_is_an_obstacle_to_the_working_ones():
     """Robot 1 has failed 0.3 m north of robot 0: it no longer talks, but robot 0 still
     senses it within r_n and is pushed south; the stopped robot itself does not move."""
     sensing = _sensing([[0.0, 0.0], [0.0, 0.3]], active=[True, False])
-    assert not sensing.radio_links.any()
+    assert len(sensing.inbox) == 0
     pushed = _pushed(sensing)
     assert pushed[0] == pytest.approx([0.0, -1.0])
     assert pushed[1] == pytest.approx([0.0, 0.0])
@@ -249,10 +267,17 @@ def test_organisers_assign_slots_with_the_least_total_squared_distance(monkeypat
         return PatternField(None, None, np.zeros((0, 2)), np.zeros(0, np.int64), [pattern])
 
     monkeypatch.setattr("ehgrn.lower.controller.generate_patterns", fixed_slots)
-    sensing = _sensing([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]], targets=[[1.0, -1.0]])
-    controller = SwarmController(3, preset("paper"), SETTINGS)
-    controller.update_patterns(sensing)
-    controller.control_step(sensing)
+    controller = SwarmController(
+        3, preset("paper"), dataclasses.replace(SETTINGS, slot_rule="assignment")
+    )
+    bench = Bench(
+        controller,
+        np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]),
+        np.array([[1.0, -1.0]]),
+        sensing_range=3.0,
+    )
+    while controller.pattern_of.min() < 0:
+        bench.step()
     assert controller.steering_to.tolist() == [[0.0, 2.0], [1.5, 0.0], [2.5, 0.0]]
 
 
@@ -269,5 +294,5 @@ def test_each_robot_is_pulled_toward_its_own_slot_and_a_slotless_one_is_not():
 
 
 def test_diffusion_of_integer_positions_is_still_a_unit_push():
-    pushed = diffusion(np.array([[0, 0]]), np.array([[1, 1]]), np.array([[True]]))
+    pushed = diffusion(np.array([[0, 0]]), np.array([0]), np.array([[1, 1]]))
     assert pushed == pytest.approx(np.array([[-np.sqrt(0.5), -np.sqrt(0.5)]]))

@@ -5,7 +5,7 @@ from ehgrn.upper.candidates import candidate_mask
 from ehgrn.upper.clustering import cluster_candidates
 from ehgrn.upper.genome import preset
 from ehgrn.upper.nurbs import fit_curve, ordered_band
-from ehgrn.upper.options import UpperLayerOptions
+from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import generate_patterns
 from ehgrn.upper.proteins import Grid
 from ehgrn.upper.slots import share_slots
@@ -81,12 +81,15 @@ def test_share_slots_is_proportional_to_length():
     assert share_slots(np.array([1.0, 1.0, 1.0]), 2).sum() == 2
 
 
-def test_a_flat_field_has_no_candidate_and_gives_an_empty_pattern():
+def test_a_flat_field_has_no_candidate_and_gives_the_scene_ring():
     assert not candidate_mask(np.full(100, 0.3), 0.9).any()
     flat = UpperLayerOptions(slope=0.0)  # every sigmoid is 1/2 everywhere
     result = generate_patterns([[0, 0]], [], PAPER, 20, options=flat)
-    assert result.patterns == [] and len(result.candidate_points) == 0
-    assert result.fitness == 3.0 and len(result.slots) == 0  # tests/test_fitness.py
+    assert len(result.candidate_points) == 0 and result.fitness == 3.0
+    assert result.clusters[0].degenerate
+    (pattern,) = result.patterns
+    assert pattern.closed and len(pattern.slots) == 20
+    assert np.hypot(*pattern.slots.T) == pytest.approx(PatternRequirement().d_min, abs=1e-6)
 
 
 def test_a_single_candidate_point_gives_no_curve_and_no_crash():
@@ -97,11 +100,6 @@ def test_a_single_candidate_point_gives_no_curve_and_no_crash():
     assert fit_curve(ordered, True, UpperLayerOptions()) is None
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known bug (issue 15, for `upper`): the 8 isolated peak cells of a ring become 8 "
-    "clusters of one point (band_components), none of which fits a curve, so no slot is made",
-)
 def test_a_handful_of_candidates_still_gives_a_full_set_of_slots():
     options = UpperLayerOptions(candidate_fraction=1.0)
     result = generate_patterns([[0, 0]], [], PAPER, 20, options=options)

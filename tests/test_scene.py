@@ -15,6 +15,7 @@ def test_minimal_scene_takes_documented_defaults():
     assert scene.sensing_range == 10.0 and scene.comm_range == 5.0
     assert scene.requirement.d_min == 2.0 and scene.params == "default"
     assert scene.obstacles == () and scene.obstacles_in_upper_layer
+    assert scene.physics.base == "planar" and scene.rates.physics == 100.0
 
 
 def test_path_interpolates_and_holds_its_last_point():
@@ -71,6 +72,9 @@ def test_every_shipped_scene_is_valid():
             "> 0",
         ),
         (lambda t: t + "[rates]\ncontrol_hz = 30.0\n", "rates.control_hz", "whole number"),
+        (lambda t: t + '[physics]\nbase = "wheeled"\n', "physics.base", "planar, free"),
+        (lambda t: t + "[physics]\nbase = 3\n", "physics.base", "non-empty string"),
+        (lambda t: t + "[physics]\nsolver = 1\n", "physics.solver", "not a known key"),
         (lambda t: t.replace("[[targets]]\nposition = [0.0, 0.0]\n", ""), "targets", "at least 1"),
         (lambda t: t.replace("count = 4", "count = 2.5"), "swarm.count", "integer"),
         (lambda t: t.replace("count = 4", "count = true"), "swarm.count", "integer"),
@@ -196,12 +200,13 @@ def test_load_scene_names_the_file_in_every_error(tmp_path):
 def test_loop_rates_divide_into_whole_steps_or_are_refused():
     from ehgrn.scene import Rates, whole_ratio
 
-    rates = Rates()
+    assert Rates().steps("control", "physics") == 5, "100 Hz physics under 20 Hz control"
+    rates = Rates(physics=200.0)
     assert rates.steps("control", "physics") == 10 and rates.steps("upper", "control") == 10
     assert rates.steps("log", "physics") == 20
     assert Rates(physics=300.0, control=30.0).steps("control", "physics") == 10
     with pytest.raises(ValueError, match="control rate 30 Hz does not divide physics rate 200 Hz"):
-        Rates(control=30.0).steps("control", "physics")
+        Rates(physics=200.0, control=30.0).steps("control", "physics")
     assert whole_ratio(200.0, 20.0) == 10 and whole_ratio(20.0, 20.0) == 1
     assert whole_ratio(200.0, 30.0) is None and whole_ratio(20.0, 200.0) is None
 

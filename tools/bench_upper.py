@@ -3,7 +3,8 @@
     python tools/bench_upper.py [--repeats N]
 
 Prints the median for the reference case (two targets, one obstacle, 0.1 m cells) and how
-it grows with cell size and with the number of targets, all in one run.
+it grows with cell size and with the number of targets, and, with the per-cluster cache, a
+regeneration of 8 far-apart targets of which one moved, all in one run.
 """
 
 from __future__ import annotations
@@ -26,7 +27,9 @@ def median_ms(targets, obstacles, options, repeats: int) -> tuple[float, int, in
         started = time.perf_counter()
         result = generate_patterns(targets, obstacles, genome, 20, options=options)
         times.append(time.perf_counter() - started)
-    return 1000 * float(np.median(times)), result.grid.nx * result.grid.ny, len(result.patterns)
+    grids = [cluster.grid for cluster in getattr(result, "clusters", [])] or [result.grid]
+    cells = sum(grid.nx * grid.ny for grid in grids)  # over every cluster's grid
+    return 1000 * float(np.median(times)), cells, len(result.patterns)
 
 
 def main() -> None:
@@ -48,6 +51,57 @@ def main() -> None:
         targets = [[12.0 * (i % 4), 12.0 * (i // 4)] for i in range(count)]
         ms, cells, patterns = median_ms(targets, [], UpperLayerOptions(), repeats)
         print(f"{count:32d} | {cells:6d} | {patterns:8d} | {ms:9.1f}")
+    moved_one(repeats)
+    curve_fit(repeats)
+
+
+def curve_fit(repeats: int) -> None:
+    """One curve fit with its 64-sample arc-length table and 20 slots: geomdl's pure-Python
+    least squares and evaluation (the earlier code) against the scipy fit, on the same band."""
+    from geomdl import fitting
+
+    from ehgrn.upper.nurbs import fit_curve, ordered_band
+    from ehgrn.upper.slots import curve_slots
+
+    options = UpperLayerOptions()
+    band = generate_patterns([[-1.5, 0.0], [1.5, 0.0]], [], preset("default"), 20)
+    ordered, _ = ordered_band(band.candidate_points, np.zeros(2), options)
+    closed_points = np.vstack([ordered, ordered[:1]]).tolist()
+
+    def with_geomdl() -> None:
+        spline = fitting.approximate_curve(closed_points, 3, ctrlpts_size=12)
+        spline.evaluate_list(np.linspace(0.0, 1.0, 64).tolist())
+        spline.evaluate_list(np.linspace(0.0, 1.0, 20).tolist())
+
+    def with_scipy() -> None:
+        curve_slots(fit_curve(ordered, True, options), 20)
+
+    for name, work in (("geomdl", with_geomdl), ("scipy", with_scipy)):
+        times = []
+        for _ in range(repeats):
+            started = time.perf_counter()
+            work()
+            times.append(time.perf_counter() - started)
+        print(f"curve fit + 64 samples + 20 slots, {name}: median {1000 * np.median(times):.2f} ms")
+
+
+def moved_one(repeats: int) -> None:
+    """8 targets 12 m apart; one moves between regenerations, the cache keeps the other 7."""
+    try:
+        from ehgrn.upper.pattern import ClusterCache
+    except ImportError:
+        return
+    genome = preset("default")
+    targets = np.array([[12.0 * (i % 4), 12.0 * (i // 4)] for i in range(8)])
+    cache = ClusterCache()
+    times = []
+    for step in range(repeats + 1):
+        moved = targets.copy()
+        moved[0, 0] += 0.01 * step
+        started = time.perf_counter()
+        generate_patterns(moved, [], genome, 20, cache=cache)
+        times.append(time.perf_counter() - started)
+    print(f"\n8 targets, one moved, per-cluster cache: median {1000 * np.median(times[1:]):.1f} ms")
 
 
 if __name__ == "__main__":
