@@ -209,6 +209,7 @@ def test_compute_metrics_gives_every_key_with_its_value():
         "pattern_count": 3,
         "min_obstacle_clearance": 0.7,
         "robot_collisions": 0,
+        "obstacle_contacts": 0,
         "max_speed": 0.5,
         "tracking_error": 0.0,
         "convergence_time": 0.0,

@@ -333,7 +333,7 @@ def test_every_required_field_says_it_is_required(edit, field):
         (
             lambda t: t + "[rates]\ncontrol_hz = 30.0\n",
             "rates.control_hz",
-            "30 Hz must divide 200 Hz a whole number of times",
+            "30 Hz must divide 100 Hz a whole number of times",
         ),
     ],
 )
