@@ -186,7 +186,9 @@ class SwarmController:
             "obstacle_stamp",
             "obstacle_position",
         )
-        self.organising = active & np.isin(np.arange(self.robot_count), sensing.targets.observers)
+        sees_target = np.zeros(self.robot_count, dtype=bool)
+        sees_target[sensing.targets.observers] = True
+        self.organising = active & sees_target
         self.election.step(inbox, self.organising, active, now, self.settings.message_memory)
         self.memory.update(inbox, now)
         if not active.all():

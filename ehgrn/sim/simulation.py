@@ -39,6 +39,7 @@ _INSTABILITY_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADCTRL,
 )
+_INSTABILITY_INDICES = np.array([int(kind) for kind in _INSTABILITY_WARNINGS])
 
 
 class Observer(Protocol):
@@ -344,7 +345,7 @@ class Simulation:
         may shove it), or two robots inside each other (a contact deeper than
         ``PENETRATION_LIMIT`` x the body radius).
         """
-        bad = sum(self.data.warning[kind].number for kind in _INSTABILITY_WARNINGS)
+        bad = int(self.data.warning.number[_INSTABILITY_INDICES].sum())
         problem = None
         if bad or not np.all(np.isfinite(self.data.qpos)):
             problem = "NaN or MuJoCo instability warning"
