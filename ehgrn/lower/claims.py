@@ -102,15 +102,19 @@ def claim_slots(
     mine = positions[robots]
     heard = _on_slots(heard, local, tree, tolerance)
     blocked_keys, claimed_keys = _blocked(positions, local, slots, heard)
-    k = min(count, candidates)
-    best, _ = _choose(mine, tree, claimed_keys, k, fallback=False)
-    taken = best < 0  # every slot is claimed: dispute one claimed from farther
-    if taken.any():
-        best[taken], _ = _choose(mine[taken], tree, _rows(blocked_keys, taken, count), k)
     held = (current >= 0) & (current < count)
     held_slot = np.where(held, current, 0)
     keep = held & ~_contains(blocked_keys, np.arange(len(robots)) * count + held_slot)
-    claims = np.where(keep, held_slot, best).astype(np.int64)
+    claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
+    moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
+    if moving.any():
+        claims[moving] = _next_claims(
+            mine[moving],
+            tree,
+            _rows(claimed_keys, moving, count),
+            _rows(blocked_keys, moving, count),
+            min(count, candidates),
+        )
     if previous is None:
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
     if steady is not None:
@@ -123,6 +127,22 @@ def claim_slots(
 
 
 UNPROPOSED = -1
+
+
+def _next_claims(
+    mine: NDArray,
+    tree: cKDTree,
+    claimed_keys: NDArray[np.int64],
+    blocked_keys: NDArray[np.int64],
+    k: int,
+) -> NDArray[np.int64]:
+    """Each robot's nearest slot no neighbour claims or, if every slot near it is claimed,
+    its nearest that no nearer neighbour claims (keys numbered by the rows of ``mine``)."""
+    best, _ = _choose(mine, tree, claimed_keys, k, fallback=False)
+    taken = best < 0  # every slot is claimed: dispute one claimed from farther
+    if taken.any():
+        best[taken], _ = _choose(mine[taken], tree, _rows(blocked_keys, taken, tree.n), k)
+    return best
 
 
 @dataclass(frozen=True)
