@@ -61,7 +61,7 @@ class Profile:
     comm_range: float  # m
     noise: Noise
     #: wheel rims are commanded to at most (1 - margin) x the cap (docs/model.md, realism)
-    speed_margin: float = 0.02
+    speed_margin: float = 0.04
 
 
 #: "paper": the paper's idealised robots. "epuck": a real e-puck (values sourced in
@@ -180,7 +180,7 @@ class Scene:
     neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
     noise: Noise = field(default_factory=Noise)
     profile: str = "paper"
-    slot_rule: str = "claims"  # "claims" (decentralised), "assignment" (central), "nearest"
+    slot_rule: str = "assignment"  # "assignment" (central), "claims" (decentralised), "nearest"
     evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
     physics: Physics = field(default_factory=Physics)
     safety: bool = True  # the obstacle safety layer under the lower layer (lower/safety.py)
@@ -379,7 +379,7 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     sensing_range = swarm.number("sensing_range", profile.sensing_range, positive=True)
     comm_range = swarm.number("comm_range", profile.comm_range, positive=True)
     max_speed = swarm.number("max_speed", profile.max_speed, positive=True)
-    slot_rule = swarm.string("slot_rule", "claims")
+    slot_rule = swarm.string("slot_rule", Scene.slot_rule)
     if slot_rule not in ("claims", "assignment", "nearest"):
         raise swarm.fail("slot_rule", f"must be claims, assignment or nearest, got {slot_rule!r}")
     neighbourhood_radius = swarm.number("neighbourhood_radius", NEIGHBOURHOOD_RADIUS, positive=True)

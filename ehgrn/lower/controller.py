@@ -70,10 +70,10 @@ class ControllerSettings:
     wheel_radius: float  # m
     obstacles_in_upper_layer: bool = True
     #: one of ``SLOT_RULES``
-    slot_rule: str = "claims"
-    #: Wheel rims are commanded to at most (1 - margin) * max_speed: contact dynamics were
-    #: measured to carry the body up to 1 % past its rims (docs/model.md).
-    speed_margin: float = 0.02
+    slot_rule: str = "assignment"
+    #: Wheel rims are commanded to at most (1 - margin) * max_speed: on the planar base the
+    #: body was measured up to 2.5 % past its rims when it re-accelerates (docs/model.md).
+    speed_margin: float = 0.04
     #: The obstacle safety layer under the GRN (``lower.safety``); off: the paper's lower layer.
     safety: bool = True
     body_radius: float = 0.037  # m, for the safety layer's barrier
