@@ -136,8 +136,8 @@ def scene_mutants(data: dict) -> list[tuple[str, str, dict]]:
         (
             "silent physics",
             "control 5 Hz at 0.8 m/s",
-            _set(
-                data,
+            _set(  # at the paper's cap whatever the scene's profile (an e-puck is slow enough)
+                _set(data, "swarm.max_speed", 0.8),
                 "rates",
                 {"control_hz": 5.0, "upper_hz": 1.0, "physics_hz": 200.0, "log_hz": 5.0},
             ),
