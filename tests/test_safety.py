@@ -191,15 +191,16 @@ safety = {safety}
 [[targets]]
 position = [0.0, 0.0]
 [[obstacles]]
-radius = 0.8
-path = [[0.0, 0.0, -14.0], [60.0, 0.0, 13.0]]
+radius = 1.0
+path = [[0.0, 0.0, -14.0], [40.0, 0.0, 13.0]]
 """
 
 
 @pytest.mark.slow
 def test_an_obstacle_through_the_target_touches_no_robot():
-    """The obstacle crosses the target itself, through the ring: without the safety layer
-    robots are hit, with it none is, and the ring still holds."""
+    """The obstacle (1 m radius, 0.675 m/s: just under the guarantee's 0.684 m/s) crosses the
+    target itself, through the ring: without the safety layer robots are hit (13 contacts),
+    with it none is, and the ring still holds."""
     unsafe = _run(CROSSING.format(safety="false"))
     safe = _run(CROSSING.format(safety="true"))
     assert unsafe["obstacle_contacts"] > 0
