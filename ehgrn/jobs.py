@@ -156,16 +156,7 @@ def run_job(
     server = _start_live(scene, address)
     try:
         if log_path:
-            simulation.observers.append(
-                McapLogger(
-                    log_path,
-                    scene.text,
-                    scene.source,
-                    genome.to_dict(),
-                    simulation.start_poses,
-                    scene.seed,
-                )
-            )
+            simulation.observers.append(McapLogger.of(log_path, simulation))
         if snapshot_times:
             simulation.observers.append(
                 SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)

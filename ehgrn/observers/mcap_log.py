@@ -84,6 +84,20 @@ class McapLogger:
         schema_id = self._writer.register_schema(spec.schema_name, "jsonschema", spec.schema_text)
         return self._writer.register_channel(spec.topic, "json", schema_id)
 
+    @classmethod
+    def of(cls, path: str | Path, simulation, **options) -> McapLogger:
+        """The log of ``simulation``'s run: its scene, genome, start poses and seed."""
+        scene = simulation.scene
+        return cls(
+            path,
+            scene.text,
+            scene.source,
+            simulation.genome.to_dict(),
+            simulation.start_poses,
+            scene.seed,
+            **options,
+        )
+
     def __enter__(self) -> McapLogger:
         return self
 

@@ -89,16 +89,7 @@ def simulate(spec: RunSpec, log_path: str | Path | None = None, reuse: bool = Tr
     arena = _arena_for(scene) if reuse else None
     simulation = Simulation(scene, genome, observers=[metrics], arena=arena)
     if log_path:
-        simulation.observers.append(
-            McapLogger(
-                log_path,
-                scene.text,
-                scene.source,
-                genome.to_dict(),
-                simulation.start_poses,
-                scene.seed,
-            )
-        )
+        simulation.observers.append(McapLogger.of(log_path, simulation))
     simulation.run()
     return metrics.metrics
 
