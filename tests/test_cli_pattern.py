@@ -49,6 +49,7 @@ def _panels_show_field_candidates_and_curve(image):
     assert min(red) > 20
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_bad_scene_exits_2_with_one_line_and_writes_nothing(write_scene, tmp_path):
     scene = write_scene(MINIMAL_SCENE.replace("count = 4", "count = -3"))
     out = tmp_path / "never.json"

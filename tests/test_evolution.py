@@ -203,6 +203,7 @@ def test_evolve_refuses_more_parents_than_offspring(capsys):
     assert "--parents" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_ctrl_c_keeps_the_best_genome_and_the_run_resumes(tmp_path):
     import signal
     import time

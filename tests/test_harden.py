@@ -89,6 +89,7 @@ def test_a_full_disk_leaves_no_half_written_metrics(tmp_path, monkeypatch, capsy
     assert not list(metrics.parent.glob(".*")) if metrics.parent.exists() else True
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_sigkill_then_metrics_and_recover(tmp_path, capsys):
     scene = tmp_path / "long.toml"
     scene.write_text(

@@ -109,6 +109,7 @@ def live_run(tmp_path_factory):
     return seen, log
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_the_live_view_advertises_the_logs_channels_and_schemas(live_run):
     seen, log = live_run
     assert seen["subprotocol"] in SUBPROTOCOLS
@@ -129,6 +130,7 @@ def test_the_live_view_advertises_the_logs_channels_and_schemas(live_run):
         assert json.loads(advertised["schema"]) == json.loads(schema.data)
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_subscribed_messages_arrive_and_match_foxglove_schemas(live_run, node_readers):  # noqa: F811
     seen, _ = live_run
     printed = subprocess.run(
@@ -149,6 +151,7 @@ def test_subscribed_messages_arrive_and_match_foxglove_schemas(live_run, node_re
     assert len(tf[-1]["transforms"]) == 6
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_sim_time_never_runs_ahead_of_the_pace(live_run):
     """Default pace 1 with --live: every message's sim time, counted from the first message
     received, stays within one log period of the wall time since then."""
@@ -198,6 +201,7 @@ def test_bad_live_and_pace_values_are_refused(tmp_path, capsys, flags, field):
     assert not log.exists()
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_ctrl_c_stops_the_live_view_and_finishes_the_log(tmp_path):
     log = tmp_path / "run.mcap"
     process, port = start_run(

@@ -415,6 +415,7 @@ def test_sigterm_finishes_the_file_too(tmp_path):
         assert make_reader(stream).get_summary() is not None
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_a_log_that_is_not_mcap_is_refused_with_exit_2(tmp_path):
     bogus = tmp_path / "bogus.mcap"
     bogus.write_text("not a log")

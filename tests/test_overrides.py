@@ -78,6 +78,7 @@ def ehgrn(*arguments, cwd=None) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_run_set_overrides_the_scene_and_refuses_unknown_fields(write_scene, tmp_path):
     scene = write_scene(MINIMAL_SCENE)
     metrics = tmp_path / "m.json"
@@ -93,6 +94,7 @@ def test_run_set_overrides_the_scene_and_refuses_unknown_fields(write_scene, tmp
     assert result.stderr.strip() == f"ehgrn: {scene}: swarm.colour: is not a known key"
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_a_relative_params_path_resolves_from_the_scene_folder(tmp_path):
     folder = tmp_path / "family"
     folder.mkdir()

@@ -74,6 +74,7 @@ def local_sweep(tmp_path_factory):
     return sweep, folder / "out"
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_local_sweep_writes_one_row_per_run_with_the_contract_columns(local_sweep):
     sweep, out = local_sweep
     table = pq.read_table(out / "results.parquet")
@@ -99,6 +100,7 @@ def test_local_sweep_writes_one_row_per_run_with_the_contract_columns(local_swee
     assert summary["metrics"]["entrapment_ratio"]["max"] == max(ratios)
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_a_row_equals_a_single_run_of_its_variant_with_set(local_sweep, tmp_path):
     sweep, out = local_sweep
     row = next(
@@ -118,6 +120,7 @@ def test_a_row_equals_a_single_run_of_its_variant_with_set(local_sweep, tmp_path
     assert single["robots"] == 6
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_ray_local_instance_gives_the_same_rows_as_local_workers(local_sweep, tmp_path):
     sweep, out = local_sweep
     run_sweep(sweep, tmp_path / "ray", workers=1, ray=LOCAL_RAY, logs=True)
@@ -179,6 +182,7 @@ BAD_SWEEPS = {
 }
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 @pytest.mark.parametrize("case", sorted(BAD_SWEEPS))
 def test_bad_sweep_files_are_refused_in_one_line_and_write_nothing(tmp_path, case):
     text, expected = BAD_SWEEPS[case]
@@ -200,6 +204,7 @@ def test_a_new_table_can_be_created_but_parse_scene_still_judges_it(tmp_path):
     assert all("[rates]" in run.scene_text and "log_hz = 5.0" in run.scene_text for run in runs)
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_an_existing_results_folder_needs_resume(local_sweep):
     sweep, out = local_sweep
     before = (out / "results.parquet").read_bytes()
@@ -231,6 +236,7 @@ def start_sweep(sweep: Path, out: Path, *extra) -> subprocess.Popen:
     )
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_sigkill_mid_sweep_then_resume_runs_every_run_exactly_once(tmp_path):
     sweep = write_tiny_sweep(tmp_path, seeds=(0, 1, 2, 3))
     out = tmp_path / "out"
@@ -248,6 +254,7 @@ def test_sigkill_mid_sweep_then_resume_runs_every_run_exactly_once(tmp_path):
     assert {row["run"] for row in kept} <= set(runs)
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_ctrl_c_stops_the_sweep_with_130_and_keeps_finished_rows(tmp_path):
     sweep = write_tiny_sweep(tmp_path, seeds=(0, 1, 2, 3))
     out = tmp_path / "out"
@@ -260,6 +267,7 @@ def test_ctrl_c_stops_the_sweep_with_130_and_keeps_finished_rows(tmp_path):
     assert 1 <= len(rows) < 24 and len({row["run"] for row in rows}) == len(rows)
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_a_run_over_its_timeout_becomes_an_error_row(tmp_path):
     sweep = write_tiny_sweep(tmp_path, seeds=(0,), duration=30.0)
     sweep.write_text(sweep.read_text().replace("tiny*.toml", "tiny0.toml"))
@@ -272,6 +280,7 @@ def test_a_run_over_its_timeout_becomes_an_error_row(tmp_path):
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["succeeded"] == 0
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_sweep_report_groups_by_a_grid_field_and_plots(local_sweep, tmp_path):
     _, out = local_sweep
     plot = tmp_path / "report.png"
@@ -437,6 +446,7 @@ def test_ctrl_c_stops_a_ray_instance_the_sweep_started(tmp_path):
     assert 1 <= len(read_rows(out)) < 24
 
 
+@pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_a_worker_that_dies_gives_one_error_row_and_the_sweep_goes_on(tmp_path):
     sweep = write_tiny_sweep(tmp_path, seeds=(0, 1, 2, 3))
     out = tmp_path / "out"
