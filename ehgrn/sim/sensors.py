@@ -71,13 +71,8 @@ class Sensors:
         hits = tree.query_ball_point(objects, reach)
         items = np.repeat(np.arange(len(objects)), [len(h) for h in hits])
         observers = np.fromiter((i for h in hits for i in h), dtype=np.int64, count=len(items))
-        keep = active[observers]
-        observers, items = observers[keep], items[keep]
-        return Detections(
-            observers,
-            items,
-            self._measure(positions, headings, estimate, observers, objects[items]),
-            len(objects),
+        return self._seen_by_working(
+            positions, headings, estimate, active, observers, items, objects
         )
 
     def neighbours(
@@ -93,13 +88,28 @@ class Sensors:
         pairs = tree.query_pairs(self.neighbour_range, output_type="ndarray")
         observers = np.concatenate([pairs[:, 0], pairs[:, 1]]).astype(np.int64)
         items = np.concatenate([pairs[:, 1], pairs[:, 0]]).astype(np.int64)
+        return self._seen_by_working(
+            positions, headings, estimate, active, observers, items, positions
+        )
+
+    def _seen_by_working(
+        self,
+        positions: NDArray,
+        headings: NDArray,
+        estimate: Estimate,
+        active: NDArray[np.bool_],
+        observers: NDArray[np.int64],
+        items: NDArray[np.int64],
+        objects: NDArray,
+    ) -> Detections:
+        """The (observer, item) sightings of working observers, with their measurements."""
         keep = active[observers]
         observers, items = observers[keep], items[keep]
         return Detections(
             observers,
             items,
-            self._measure(positions, headings, estimate, observers, positions[items]),
-            len(positions),
+            self._measure(positions, headings, estimate, observers, objects[items]),
+            len(objects),
         )
 
     def _measure(
