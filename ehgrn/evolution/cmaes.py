@@ -298,7 +298,3 @@ def result_record(
             "python": platform.python_version(),
         },
     }
-
-
-def write_result(path: str | Path, record: dict) -> None:
-    write_json(path, record)
