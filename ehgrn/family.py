@@ -57,6 +57,11 @@ class FamilySettings:
     start_clearance: float = option(
         1.0, "at t = 0 an obstacle is at least this far from the spawn disc and the targets (m)"
     )
+    end_clearance: float = option(
+        6.0,
+        "at t = duration an obstacle's surface is at least this far from every target (m); "
+        "d_min + d_obs_min lets a closed ring in the band keep d_obs_min (docs/model.md)",
+    )
 
     def check(self, source: str = "family") -> None:
         """Refuse inconsistent settings with one ``InputError``."""
@@ -151,8 +156,14 @@ def draw_scene(settings: FamilySettings, rng: np.random.Generator, name: str) ->
             point = aim + miss * np.array([-heading[1], heading[0]])
             start = point - speed * passing * heading
             clear = radius + s.start_clearance
-            if np.linalg.norm(start - spawn_center) > spawn_radius + clear and all(
-                np.linalg.norm(start - np.asarray(p[0][1:])) > clear for p in target_paths
+            end = start + speed * s.duration * heading
+            if (
+                np.linalg.norm(start - spawn_center) > spawn_radius + clear
+                and all(np.linalg.norm(start - np.asarray(p[0][1:])) > clear for p in target_paths)
+                and all(
+                    np.linalg.norm(end - _at(p, s.duration)) >= radius + s.end_clearance
+                    for p in target_paths
+                )
             ):
                 obstacles.append(
                     {"radius": _round(radius), "path": _path(start, speed * heading, s.duration)}

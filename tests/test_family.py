@@ -51,6 +51,10 @@ def test_every_scene_lies_within_the_settings(family):
             assert _closest_approach(scene, obstacle) <= s.obstacle_miss_max + 0.05
             start = path.at(0.0)
             assert np.linalg.norm(start - scene.spawn_center) > scene.spawn_radius + obstacle.radius
+            end = path.at(scene.duration)
+            for target in scene.targets:
+                surface = np.linalg.norm(end - target.at(scene.duration)) - obstacle.radius
+                assert surface >= s.end_clearance - 0.01
 
 
 def test_the_family_covers_its_ranges(family):
@@ -115,6 +119,7 @@ def test_every_setting_is_a_flag_and_is_used(tmp_path):
         ["--crossing-fraction", "1.5"],
         ["--obstacle-radius-min", "-1"],
         ["--passing-time-max", "90"],
+        ["--end-clearance", "-1"],
         ["--count", "0"],
     ],
 )

@@ -15,8 +15,54 @@ import json
 from multiprocessing import Pool
 from pathlib import Path
 
+import numpy as np
+
 from ehgrn.metrics import failed_criteria
-from ehgrn.scene import load_scene
+from ehgrn.scene import Scene, load_scene
+
+#: Bearings (deg) and radii sampled by ``required_gap``.
+BEARING_STEP = 0.5
+RADII = 41
+
+
+def required_gap(scene: Scene, time: float) -> float:
+    """The smallest largest gap (deg) that any ring of robots in the band [d_min, d_max] of
+    each target can have at ``time`` (s) while every robot keeps d_obs_min from every
+    obstacle's surface: the widest arc of bearings on which no radius of the band is allowed,
+    over the targets. Above 90 degrees the success rule and the requirement cannot both hold."""
+    need = scene.requirement
+    bearings = np.radians(np.arange(0.0, 360.0, BEARING_STEP))
+    directions = np.stack([np.cos(bearings), np.sin(bearings)], axis=-1)
+    radii = np.linspace(need.d_min, need.d_max, RADII)
+    widest = 0.0
+    for target in scene.targets:
+        points = target.at(time) + radii[None, :, None] * directions[:, None, :]
+        allowed = np.ones(points.shape[:2], dtype=bool)
+        for obstacle in scene.obstacles:
+            surface = np.linalg.norm(points - obstacle.trajectory.at(time), axis=-1)
+            allowed &= surface - obstacle.radius >= need.d_obs_min
+        free = allowed.any(axis=1)
+        if not free.any():
+            return 360.0
+        blocked = np.roll(~free, -int(np.argmax(free)))
+        runs = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], blocked, [0]]))))[::2]
+        if len(runs):
+            widest = max(widest, (float(runs.max()) + 1) * BEARING_STEP)
+    return widest
+
+
+def _end_columns(scene: Scene) -> dict:
+    """The required gap and the nearest obstacle surface to a target (m) at the end."""
+    end = scene.duration
+    surfaces = [
+        float(np.linalg.norm(o.trajectory.at(end) - t.at(end))) - o.radius
+        for o in scene.obstacles
+        for t in scene.targets
+    ]
+    return {
+        "required_gap": required_gap(scene, end),
+        "end_obstacle_surface": min(surfaces) if surfaces else None,
+    }
 
 
 def _run(path: str) -> dict:
@@ -30,6 +76,7 @@ def _run(path: str) -> dict:
         "targets": len(scene.targets),
         "obstacles": len(scene.obstacles),
         "cap": scene.max_speed,
+        **_end_columns(scene),
     }
     try:
         row["metrics"] = run_job(path)
@@ -80,6 +127,7 @@ def sweep_rows(folder: Path) -> list[dict]:
             "robots": scene.robot_count,
             "targets": len(scene.targets),
             "obstacles": len(scene.obstacles),
+            **_end_columns(scene),
         }
         if record.get("error"):
             row.update(metrics=None, failed=[f"error: {record['error']}"])
@@ -98,9 +146,10 @@ def report(rows: list[dict]) -> None:
     )
     print(
         "| scene | robots | targets | obstacles | entrapment | max gap (deg) | obstacle contacts "
-        "| min clearance (m) | collisions | max speed (m/s) | failed |"
+        "| min clearance (m) | collisions | max speed (m/s) | nearest obstacle at end (m) "
+        "| required gap at end (deg) | failed |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in sorted(rows, key=lambda row: row["scene"]):
         if not row["failed"]:
             continue
@@ -111,8 +160,14 @@ def report(rows: list[dict]) -> None:
             f"{row['obstacles']} | {m.get('entrapment_ratio', float('nan')):.3f} | "
             f"{m.get('max_gap_deg', float('nan')):.0f} | {m.get('obstacle_contacts')} | "
             f"{'-' if clearance is None else f'{clearance:.3f}'} | {m.get('robot_collisions')} | "
-            f"{m.get('max_speed', float('nan')):.3f} | {', '.join(row['failed'])} |"
+            f"{m.get('max_speed', float('nan')):.3f} | "
+            f"{_number(row.get('end_obstacle_surface'))} | "
+            f"{_number(row.get('required_gap'), 0)} | {', '.join(row['failed'])} |"
         )
+
+
+def _number(value: float | None, digits: int = 1) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
 
 
 if __name__ == "__main__":
