@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from ehgrn.cli import build_parser, main
-from ehgrn.family import FamilySettings, write_family
-from ehgrn.scene import load_scene
+from ehgrn.family import FamilySettings, required_gap, write_family
+from ehgrn.scene import load_scene, parse_scene
 from ehgrn.sim.arena import spawn_poses
 
 
@@ -129,3 +129,31 @@ def test_bad_settings_exit_2_and_write_nothing(tmp_path, capsys, flags):
     message = capsys.readouterr().err.strip()
     assert message.startswith("ehgrn: ") and "\n" not in message
     assert not out.exists()
+
+
+def _one_obstacle(surface: float, radius: float = 0.5) -> str:
+    """A 60 s scene: one target at the origin, one still obstacle ``surface`` m from it."""
+    return (
+        'name = "gap"\nduration = 60.0\n[swarm]\ncount = 10\n[swarm.spawn]\n'
+        "center = [-9.0, 0.0]\nradius = 1.0\n[[targets]]\nposition = [0.0, 0.0]\n"
+        f"[[obstacles]]\nradius = {radius}\nposition = [{surface + radius}, 0.0]\n"
+    )
+
+
+@pytest.mark.parametrize(
+    ("surface", "expected"),
+    [
+        (6.05, 0.0),  # beyond d_min + d_obs_min: a closed ring at d_min keeps d_obs_min
+        # at 5 m the bearings within acos(14 / 22) = 50.5 deg of the obstacle are blocked at
+        # every radius of [2, 4] m (the nearest allowed point is at d_min): 101 deg
+        (5.0, 2 * np.degrees(np.arccos(14 / 22))),
+        (-0.1, 360.0),  # the obstacle covers the target: no bearing keeps d_obs_min
+    ],
+)
+def test_required_gap_is_the_arc_no_ring_in_the_band_can_cover(surface, expected):
+    scene = parse_scene(_one_obstacle(surface), "gap")
+    assert required_gap(scene, 60.0) == pytest.approx(expected, abs=1.0)
+
+
+def test_the_drawn_family_never_requires_a_gap_at_the_end(family):
+    assert max(required_gap(scene, scene.duration) for scene in family) == 0.0

@@ -17,38 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ehgrn.family import required_gap
 from ehgrn.metrics import failed_criteria
 from ehgrn.scene import Scene, load_scene
-
-#: Bearings (deg) and radii sampled by ``required_gap``.
-BEARING_STEP = 0.5
-RADII = 41
-
-
-def required_gap(scene: Scene, time: float) -> float:
-    """The smallest largest gap (deg) that any ring of robots in the band [d_min, d_max] of
-    each target can have at ``time`` (s) while every robot keeps d_obs_min from every
-    obstacle's surface: the widest arc of bearings on which no radius of the band is allowed,
-    over the targets. Above 90 degrees the success rule and the requirement cannot both hold."""
-    need = scene.requirement
-    bearings = np.radians(np.arange(0.0, 360.0, BEARING_STEP))
-    directions = np.stack([np.cos(bearings), np.sin(bearings)], axis=-1)
-    radii = np.linspace(need.d_min, need.d_max, RADII)
-    widest = 0.0
-    for target in scene.targets:
-        points = target.at(time) + radii[None, :, None] * directions[:, None, :]
-        allowed = np.ones(points.shape[:2], dtype=bool)
-        for obstacle in scene.obstacles:
-            surface = np.linalg.norm(points - obstacle.trajectory.at(time), axis=-1)
-            allowed &= surface - obstacle.radius >= need.d_obs_min
-        free = allowed.any(axis=1)
-        if not free.any():
-            return 360.0
-        blocked = np.roll(~free, -int(np.argmax(free)))
-        runs = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], blocked, [0]]))))[::2]
-        if len(runs):
-            widest = max(widest, (float(runs.max()) + 1) * BEARING_STEP)
-    return widest
 
 
 def _end_columns(scene: Scene) -> dict:
