@@ -180,7 +180,7 @@ class Scene:
     neighbourhood_radius: float = NEIGHBOURHOOD_RADIUS  # m, r_n of Eqs. 15-16
     noise: Noise = field(default_factory=Noise)
     profile: str = "paper"
-    slot_rule: str = "assignment"  # "assignment" (central), "claims" (decentralised), "nearest"
+    slot_rule: str = "claims"  # "claims" (decentralised), "assignment" (central), "nearest"
     evade: tuple[Evade | None, ...] = ()  # per target; empty or None: it never flees
     physics: Physics = field(default_factory=Physics)
     safety: bool = True  # the obstacle safety layer under the lower layer (lower/safety.py)

@@ -1,8 +1,10 @@
 """Decentralised claims against the central assignment on the paper's scenes (docs/model.md).
 
-Usage: python tools/compare_slot_rules.py [SCENE.toml ...] (default: every scene in scenes/
-that uses the paper profile). Prints a markdown table: largest gap, convergence time,
-tracking error and entrapment per scene and slot rule.
+Usage: python tools/compare_slot_rules.py [SCENE.toml | FOLDER ...] (default: every scene in
+scenes/ that uses the paper profile; a folder: its *.toml, e.g. one written by ``ehgrn
+family``). Prints a markdown table per scene and slot rule: largest gap, convergence time,
+tracking error, entrapment, collisions and the closest obstacle approach; then, per rule, the
+mean of each over the scenes and the largest gap's worst difference.
 """
 
 from __future__ import annotations
@@ -17,7 +19,14 @@ from ehgrn.sim.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 RULES = ("claims", "assignment")
-KEYS = ("max_gap_deg", "convergence_time", "tracking_error", "entrapment_ratio")
+KEYS = (
+    "max_gap_deg",
+    "convergence_time",
+    "tracking_error",
+    "entrapment_ratio",
+    "robot_collisions",
+    "min_obstacle_clearance",
+)
 
 
 def run(scene) -> dict:
@@ -26,18 +35,35 @@ def run(scene) -> dict:
     return metrics.metrics
 
 
+def scenes(paths: list[str]) -> list[Path]:
+    found = []
+    for path in map(Path, paths or [str(ROOT / "scenes")]):
+        found += sorted(path.glob("*.toml")) if path.is_dir() else [path]
+    return found
+
+
 def main(paths: list[str]) -> None:
-    paths = paths or [str(p) for p in sorted((ROOT / "scenes").glob("*.toml"))]
     print("| scene | rule | " + " | ".join(KEYS) + " |")
     print("|---|---|" + "---|" * len(KEYS))
-    for path in paths:
+    rows: dict[str, list[dict]] = {rule: [] for rule in RULES}
+    for path in scenes(paths):
         scene = load_scene(path)
         if scene.profile != "paper":
             continue
         for rule in RULES:
             metrics = run(replace(scene, slot_rule=rule))
+            rows[rule].append(metrics)
             cells = ["-" if metrics[k] is None else f"{metrics[k]:.3g}" for k in KEYS]
-            print(f"| `{Path(path).name}` | {rule} | " + " | ".join(cells) + " |", flush=True)
+            print(f"| `{path.name}` | {rule} | " + " | ".join(cells) + " |", flush=True)
+    for rule, found in rows.items():
+        means = []
+        for key in KEYS:
+            values = [m[key] for m in found if m[key] is not None]
+            means.append(f"{sum(values) / len(values):.3g}" if values else "-")
+        print(f"| mean of {len(found)} | {rule} | " + " | ".join(means) + " |")
+    worse = [c["max_gap_deg"] - a["max_gap_deg"] for c, a in zip(*rows.values(), strict=True)]
+    if worse:
+        print(f"\nlargest gap, claims minus assignment: worst {max(worse):+.1f} deg")
 
 
 if __name__ == "__main__":

@@ -76,6 +76,7 @@ def claim_slots(
     candidates: int = 12,
     swap_gain: float = 0.05,
     index: SlotIndex | None = None,
+    reach: float = np.inf,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """One claim round for the robots ``robots`` that hold the pattern with ``slots`` (S, 2).
 
@@ -90,6 +91,12 @@ def claim_slots(
     profitably (the two robots' total squared distance falls by more than ``swap_gain``
     m^2); when both last messages proposed the same pair, both swap in the same round (each
     sees both proposals). ``index``: the same ``slots`` with their tree, if already built.
+
+    ``reach`` (m, the radio's range): a robot looking again takes no slot farther than this,
+    since whoever claims it there may be out of its hearing. A robot that finds none stays
+    unclaimed (``UNCLAIMED``), as the central solve leaves a surplus robot unassigned: when
+    one of two rings beyond radio range of each other loses a slot, its surplus robot does
+    not cross to the other ring's slots that only look free (Fig. 6, docs/model.md).
     """
     count = len(slots)
     if count == 0 or len(robots) == 0:
@@ -114,6 +121,7 @@ def claim_slots(
             _rows(claimed_keys, moving, count),
             _rows(blocked_keys, moving, count),
             min(count, candidates),
+            reach,
         )
     if previous is None:
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
@@ -135,14 +143,18 @@ def _next_claims(
     claimed_keys: NDArray[np.int64],
     blocked_keys: NDArray[np.int64],
     k: int,
+    reach: float = np.inf,
 ) -> NDArray[np.int64]:
     """Each robot's nearest slot no neighbour claims or, if every slot near it is claimed,
-    its nearest that no nearer neighbour claims (keys numbered by the rows of ``mine``)."""
-    best, _ = _choose(mine, tree, claimed_keys, k, fallback=False)
+    its nearest that no nearer neighbour claims (keys numbered by the rows of ``mine``);
+    ``UNCLAIMED`` where that slot lies beyond ``reach`` (m)."""
+    best, distance = _choose(mine, tree, claimed_keys, k, fallback=False)
     taken = best < 0  # every slot is claimed: dispute one claimed from farther
     if taken.any():
-        best[taken], _ = _choose(mine[taken], tree, _rows(blocked_keys, taken, tree.n), k)
-    return best
+        best[taken], distance[taken] = _choose(
+            mine[taken], tree, _rows(blocked_keys, taken, tree.n), k
+        )
+    return np.where(distance <= reach, best, UNCLAIMED)
 
 
 @dataclass(frozen=True)

@@ -70,13 +70,15 @@ class ControllerSettings:
     wheel_radius: float  # m
     obstacles_in_upper_layer: bool = True
     #: one of ``SLOT_RULES``
-    slot_rule: str = "assignment"
+    slot_rule: str = "claims"
     #: Wheel rims are commanded to at most (1 - margin) * max_speed: on the planar base the
     #: body was measured up to 2.5 % past its rims when it re-accelerates (docs/model.md).
     speed_margin: float = 0.04
     #: The obstacle safety layer under the GRN (``lower.safety``); off: the paper's lower layer.
     safety: bool = True
     body_radius: float = 0.037  # m, for the safety layer's barrier
+    #: m, the radio's nominal range: a claim round takes no slot farther than this
+    comm_range: float = np.inf
     #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
     message_memory: float = 1.0
     #: rounds the convergecast count must hold still before a leader uses it (it swings
@@ -486,6 +488,7 @@ class SwarmController:
                     self.swap_with[group],
                     steady,
                     index=self._slot_index(index),
+                    reach=self.settings.comm_range,
                 )
             elif rule == "assignment":
                 claims = _central_assignment(sensing.positions[group], slots)
@@ -494,10 +497,19 @@ class SwarmController:
             self.claim[group] = claims
             given = claims >= 0
             self.steering_to[group[given]] = slots[claims[given]]
+            if rule == "claims":
+                self._steer_unclaimed(sensing.positions, group[~given], int(index))
             self.claim_distance[group] = np.linalg.norm(
                 sensing.positions[group] - slots[np.maximum(claims, 0)], axis=1
             )
         self._follow_organisers(sensing)
+
+    def _steer_unclaimed(self, positions: NDArray, robots: NDArray[np.int64], pattern: int) -> None:
+        """A robot left without a claim steers to its nearest slot (Eq. 20) without claiming
+        it, so it stays by the pattern until a slot frees up within its radio range."""
+        if len(robots):
+            _, nearest = self._slot_index(pattern).tree.query(positions[robots])
+            self.steering_to[robots] = self._slot_index(pattern).slots[nearest]
 
     def _heard_claims(self) -> NeighbourClaims:
         memory = self.memory

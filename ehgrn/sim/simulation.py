@@ -128,6 +128,7 @@ class Simulation:
                 safety=scene.safety,
                 body_radius=BODY_RADIUS,
                 slot_rule=scene.slot_rule,
+                comm_range=scene.comm_range,
                 speed_margin=PROFILES[scene.profile].speed_margin,
             ),
             scene.requirement,
