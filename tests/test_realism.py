@@ -4,7 +4,7 @@ import dataclasses
 
 import numpy as np
 
-from ehgrn.lower.claims import NeighbourClaims, claim_slots
+from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, claim_slots, vouch_vacancies
 from ehgrn.lower.controller import ControllerSettings, SwarmController
 from ehgrn.metrics import MetricSample, caged, compute_metrics
 from ehgrn.observers.channels import encode_state
@@ -162,6 +162,63 @@ def test_two_robots_claiming_the_same_slot_resolve_it_nearer_keeps_other_takes_n
         positions, claims, slots, slots[claims], np.linalg.norm(positions - slots[claims], axis=1)
     )
     assert again.tolist() == [0, 1]
+
+
+def test_a_surplus_robot_takes_a_far_slot_only_when_a_neighbour_vouches_it_is_free():
+    """Fig. 6: ring A has two slots and three robots, ring B's slot is 16 m away, beyond
+    what robot 1 can check (verify 5 m). Losing its claim, robot 1 stays unclaimed rather
+    than crossing to a slot that only looks free; once a neighbour vouches for it, it goes."""
+    slots = np.array([[0.0, 0.0], [1.0, 0.0], [16.0, 0.0]])
+    positions = np.array([[0.0, -0.3], [0.1, -0.6], [1.0, -0.3]])
+    current = np.array([0, 0, 1])
+    points = slots[current]
+    distances = np.linalg.norm(positions - points, axis=1)
+    receivers = np.array([0, 0, 1, 1, 2, 2])
+    senders = np.array([1, 2, 0, 2, 0, 1])
+    robots = np.arange(3)
+
+    def heard(vacancy):
+        vacancies = np.full((6, 2), np.nan)
+        vacancies[senders == 2] = vacancy
+        return NeighbourClaims(
+            receivers,
+            senders,
+            points[senders],
+            distances[senders],
+            positions[senders],
+            np.full(6, -1),
+            vacancies,
+            np.zeros(6, dtype=np.int64),
+        )
+
+    unknown, _ = claim_slots(positions, robots, current, slots, heard(np.nan), verify=5.0)
+    assert unknown.tolist() == [0, UNCLAIMED, 1]
+    vouched, _ = claim_slots(positions, robots, current, slots, heard(slots[2]), verify=5.0)
+    assert vouched.tolist() == [0, 2, 1]
+    unchecked, _ = claim_slots(positions, robots, current, slots, heard(np.nan))
+    assert unchecked.tolist() == [0, 2, 1], "without the check it crosses on a guess"
+
+
+def test_vacancies_travel_one_hop_per_round_and_stop_when_claimed():
+    slots = np.array([[0.0, 0.0], [1.0, 0.0], [9.0, 0.0]])
+    positions = np.array([[8.8, 0.0], [4.0, 0.0]])  # robot 0 sits beside slot 2
+    heard = NeighbourClaims(
+        np.array([1, 0]),
+        np.array([0, 1]),
+        np.array([[0.0, 0.0], [1.0, 0.0]]),
+        np.array([8.8, 3.0]),
+        positions[::-1],
+        np.array([-1, -1]),
+        np.array([[9.0, 0.0], [np.nan, np.nan]]),
+        np.array([0, 0]),
+    )
+    claims = np.array([UNCLAIMED, 1])
+    points, hops = vouch_vacancies(positions, np.arange(2), claims, slots, heard, verify=2.0)
+    # robot 0 checks slot 2 itself; robot 1 is too far to check it and relays robot 0's
+    assert np.allclose(points, [[9.0, 0.0], [9.0, 0.0]]) and hops.tolist() == [0, 1]
+    taken = np.array([2, 1])  # robot 0 claimed it: nobody vouches for it any more
+    points, _ = vouch_vacancies(positions, np.arange(2), taken, slots, heard, verify=2.0)
+    assert np.isnan(points[0]).all()
 
 
 def test_claims_converge_to_distinct_slots_under_packet_loss_without_a_central_solve():

@@ -11,6 +11,14 @@ central solve: each robot looks at its own K nearest slots (a KD-tree query) and
 of its neighbours, so a round costs O(N log S) for N robots and S slots with bounded
 neighbourhoods. Claims are compared by slot position, so neighbours holding different
 versions of a pattern still see each other's claims.
+
+A slot that no heard neighbour claims is free only as far as the robot can know it: within
+``verify`` of the robot (half the radio's range: whoever sits on such a slot is within range
+and heard), or when a neighbour vouches for it. Each robot vouches for one vacancy a round
+(``vouch_vacancies``): its nearest slot within ``verify`` that nobody it hears claims, else
+the nearest vacancy a neighbour vouched for, one hop further (at most ``VACANCY_HOPS``), so
+vacancies travel hop by hop. A robot with nothing free it knows of and nothing to dispute
+stays unclaimed, as the central solve leaves a surplus robot unassigned.
 """
 
 from __future__ import annotations
@@ -37,6 +45,8 @@ class NeighbourClaims:
     distances: NDArray  # (E,)
     positions: NDArray  # (E, 2), the sender's position estimate
     proposals: NDArray[np.int64]  # (E,), whom the sender proposed to swap with (-1: nobody)
+    vacancies: NDArray | None = None  # (E, 2), the slot the sender vouches is free (NaN: none)
+    vacancy_hops: NDArray[np.int64] | None = None  # (E,), hops from whoever checked it
 
     def subset(self, rows: NDArray[np.int64]) -> NeighbourClaims:
         """The claims heard on edges ``rows`` only, in that order."""
@@ -47,6 +57,8 @@ class NeighbourClaims:
             self.distances[rows],
             self.positions[rows],
             self.proposals[rows],
+            None if self.vacancies is None else self.vacancies[rows],
+            None if self.vacancy_hops is None else self.vacancy_hops[rows],
         )
 
 
@@ -76,7 +88,7 @@ def claim_slots(
     candidates: int = 12,
     swap_gain: float = 0.05,
     index: SlotIndex | None = None,
-    reach: float = np.inf,
+    verify: float = np.inf,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """One claim round for the robots ``robots`` that hold the pattern with ``slots`` (S, 2).
 
@@ -91,12 +103,9 @@ def claim_slots(
     profitably (the two robots' total squared distance falls by more than ``swap_gain``
     m^2); when both last messages proposed the same pair, both swap in the same round (each
     sees both proposals). ``index``: the same ``slots`` with their tree, if already built.
-
-    ``reach`` (m, the radio's range): a robot looking again takes no slot farther than this,
-    since whoever claims it there may be out of its hearing. A robot that finds none stays
-    unclaimed (``UNCLAIMED``), as the central solve leaves a surplus robot unassigned: when
-    one of two rings beyond radio range of each other loses a slot, its surplus robot does
-    not cross to the other ring's slots that only look free (Fig. 6, docs/model.md).
+    ``verify`` (m): how near a robot a slot nobody claims must be to count as free without a
+    neighbour vouching for it (module docstring); a claim farther than that is kept only
+    while a neighbour vouches for its slot; a robot with no slot to take is ``UNCLAIMED``.
     """
     count = len(slots)
     if count == 0 or len(robots) == 0:
@@ -107,21 +116,25 @@ def claim_slots(
     local = np.full(len(positions), -1, dtype=np.int64)
     local[robots] = np.arange(len(robots))
     mine = positions[robots]
+    vouched_keys = _vouched(heard, local, tree, tolerance)
     heard = _on_slots(heard, local, tree, tolerance)
     blocked_keys, claimed_keys = _blocked(positions, local, slots, heard)
     held = (current >= 0) & (current < count)
     held_slot = np.where(held, current, 0)
-    keep = held & ~_contains(blocked_keys, np.arange(len(robots)) * count + held_slot)
+    held_keys = np.arange(len(robots)) * count + held_slot
+    keep = held & ~_contains(blocked_keys, held_keys)
+    # a claim beyond what the robot can check holds only while a neighbour vouches for it
+    far = np.linalg.norm(mine - slots[held_slot], axis=1) > verify
+    keep &= ~far | _contains(vouched_keys, held_keys)
     claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
     moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
     if moving.any():
         claims[moving] = _next_claims(
-            mine[moving],
+            mine,
+            np.flatnonzero(moving),
             tree,
-            _rows(claimed_keys, moving, count),
-            _rows(blocked_keys, moving, count),
+            _Known(np.sort(claimed_keys), np.sort(blocked_keys), np.sort(vouched_keys), verify),
             min(count, candidates),
-            reach,
         )
     if previous is None:
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
@@ -137,24 +150,155 @@ def claim_slots(
 UNPROPOSED = -1
 
 
+@dataclass(frozen=True)
+class _Known:
+    """What a claim round knows, as sorted keys (local robot * S + slot): slots a heard
+    neighbour claims, claims from nearer, vacancies vouched for; and ``verify`` (m)."""
+
+    claimed: NDArray[np.int64]
+    blocked: NDArray[np.int64]
+    vouched: NDArray[np.int64]
+    verify: float
+
+    def free(self, keys: NDArray[np.int64], distance: NDArray) -> NDArray[np.bool_]:
+        """Nobody heard claims it, and it is near enough to know or vouched for."""
+        known = (distance <= self.verify) | _contains(self.vouched, keys)
+        return known & ~_contains(self.claimed, keys)
+
+    def disputable(self, keys: NDArray[np.int64], distance: NDArray) -> NDArray[np.bool_]:
+        """A heard neighbour claims it, and none from nearer."""
+        return _contains(self.claimed, keys) & ~_contains(self.blocked, keys)
+
+
 def _next_claims(
-    mine: NDArray,
-    tree: cKDTree,
-    claimed_keys: NDArray[np.int64],
-    blocked_keys: NDArray[np.int64],
-    k: int,
-    reach: float = np.inf,
+    mine: NDArray, rows: NDArray[np.int64], tree: cKDTree, known: _Known, k: int
 ) -> NDArray[np.int64]:
-    """Each robot's nearest slot no neighbour claims or, if every slot near it is claimed,
-    its nearest that no nearer neighbour claims (keys numbered by the rows of ``mine``);
-    ``UNCLAIMED`` where that slot lies beyond ``reach`` (m)."""
-    best, distance = _choose(mine, tree, claimed_keys, k, fallback=False)
-    taken = best < 0  # every slot is claimed: dispute one claimed from farther
+    """For the robots ``rows`` (of ``mine``): the nearest free slot (searching the ``k``
+    then ``4 k`` nearest, then any vacancy vouched for), else the nearest to dispute, else
+    ``UNCLAIMED``."""
+    best, distance = _nearest_allowed(mine, rows, tree, k, known.free)
+    count = tree.n
+    owner, slot = np.divmod(known.vouched, count)
+    local = np.full(len(mine), -1, dtype=np.int64)
+    local[rows] = np.arange(len(rows))
+    usable = (local[owner] >= 0) & ~_contains(known.claimed, known.vouched)
+    if usable.any():
+        owner, slot = local[owner[usable]], slot[usable]
+        gap = np.linalg.norm(mine[rows[owner]] - tree.data[slot], axis=1)
+        order = np.lexsort((gap, owner))
+        first = order[run_starts(owner[order])]
+        nearer = gap[first] < distance[owner[first]]
+        best[owner[first][nearer]] = slot[first][nearer]
+    taken = best < 0  # nothing free it knows of: dispute one claimed from farther
     if taken.any():
-        best[taken], distance[taken] = _choose(
-            mine[taken], tree, _rows(blocked_keys, taken, tree.n), k
+        best[taken], _ = _nearest_allowed(mine, rows[taken], tree, k, known.disputable)
+    return best
+
+
+def _nearest_allowed(
+    mine: NDArray, rows: NDArray[np.int64], tree: cKDTree, k: int, allowed
+) -> tuple[NDArray[np.int64], NDArray]:
+    """Each robot of ``rows``' nearest slot that ``allowed(keys, distances)`` admits among
+    its ``k`` nearest, then its ``4 k`` nearest (a bounded search: O(k) per robot); -1 and
+    inf where none is."""
+    best, distance = _first_allowed(mine, rows, tree, k, allowed)
+    crowded = best < 0
+    wider = min(tree.n, 4 * k)
+    if crowded.any() and wider > k:
+        best[crowded], distance[crowded] = _first_allowed(mine, rows[crowded], tree, wider, allowed)
+    return best, distance
+
+
+def _first_allowed(
+    mine: NDArray, rows: NDArray[np.int64], tree: cKDTree, k: int, allowed
+) -> tuple[NDArray[np.int64], NDArray]:
+    distance, slot = tree.query(mine[rows], k=k)
+    distance, slot = distance.reshape(len(rows), k), slot.reshape(len(rows), k)
+    ok = allowed(rows[:, None] * tree.n + slot, distance)
+    first = np.argmax(ok, axis=1)
+    at = np.arange(len(rows))
+    found = ok[at, first]
+    return np.where(found, slot[at, first], -1), np.where(found, distance[at, first], np.inf)
+
+
+def _vouched(
+    heard: NeighbourClaims, local: NDArray[np.int64], tree: cKDTree, tolerance: float
+) -> NDArray[np.int64]:
+    """Keys (local robot * S + slot) of the slots neighbours vouched to this pattern's
+    holders as free."""
+    if heard.vacancies is None:
+        return np.zeros(0, dtype=np.int64)
+    told = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.vacancies), axis=1)
+    gap, slot = tree.query(
+        heard.vacancies[told], distance_upper_bound=np.nextafter(tolerance, np.inf)
+    )
+    same = gap <= tolerance
+    return local[heard.receivers[told][same]] * tree.n + np.asarray(slot, dtype=np.int64)[same]
+
+
+#: Hops a vacancy travels from the robot that checked it (then it is dropped: a vacancy that
+#: was filled meanwhile cannot circulate for longer).
+VACANCY_HOPS = 8
+
+
+def vouch_vacancies(
+    positions: NDArray,
+    robots: NDArray[np.int64],
+    claims: NDArray[np.int64],
+    slots: NDArray,
+    heard: NeighbourClaims,
+    verify: float,
+    index: SlotIndex | None = None,
+    candidates: int = 12,
+) -> tuple[NDArray, NDArray[np.int64]]:
+    """The vacancy each of ``robots`` vouches for after its claim round (``claims``): its
+    nearest slot within ``verify`` (m) that neither it nor any neighbour it heard claims
+    from within ``verify`` (0 hops), else the nearest vacancy a neighbour vouched for that
+    it hears nobody claim so and that travelled fewer than ``VACANCY_HOPS`` hops (one hop
+    more). Returns the vacancies' positions (NaN: none) and hops."""
+    points = np.full((len(robots), 2), np.nan)
+    hops = np.zeros(len(robots), dtype=np.int64)
+    count = len(slots)
+    if count == 0 or len(robots) == 0:
+        return points, hops
+    index = index or SlotIndex.of(slots)
+    tree = index.tree
+    local = np.full(len(positions), -1, dtype=np.int64)
+    local[robots] = np.arange(len(robots))
+    on = _on_slots(heard, local, tree, index.tolerance)
+    own = np.flatnonzero(claims >= 0)
+    # a claim from farther than ``verify`` is a robot on its way, which the vacancy may yet
+    # suit better: only claims from robots that can check the slot hide it
+    near = on.distances <= verify
+    claimed = np.sort(
+        np.concatenate(
+            [local[on.receivers[near]] * count + on.slots[near], own * count + claims[own]]
         )
-    return np.where(distance <= reach, best, UNCLAIMED)
+    )
+    known = _Known(claimed, claimed, np.zeros(0, dtype=np.int64), verify)
+    rows = np.arange(len(robots))
+    best, _ = _nearest_allowed(positions[robots], rows, tree, min(count, candidates), known.free)
+    found = best >= 0
+    points[found] = slots[best[found]]
+    if heard.vacancies is not None and heard.vacancy_hops is not None:
+        told = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.vacancies), axis=1)
+        told &= heard.vacancy_hops + 1 < VACANCY_HOPS
+        edges = np.flatnonzero(told)
+        gap, slot = tree.query(
+            heard.vacancies[edges], distance_upper_bound=np.nextafter(index.tolerance, np.inf)
+        )
+        same = gap <= index.tolerance
+        edges, slot = edges[same], np.asarray(slot, dtype=np.int64)[same]
+        owner = local[heard.receivers[edges]]
+        relay = ~found[owner] & ~_contains(claimed, owner * count + slot)
+        edges, slot, owner = edges[relay], slot[relay], owner[relay]
+        if len(owner):
+            gap = np.linalg.norm(positions[robots[owner]] - slots[slot], axis=1)
+            order = np.lexsort((gap, owner))
+            first = order[run_starts(owner[order])]
+            points[owner[first]] = slots[slot[first]]
+            hops[owner[first]] = heard.vacancy_hops[edges[first]] + 1
+    return points, hops
 
 
 @dataclass(frozen=True)
@@ -241,49 +385,6 @@ def _swap(
 
 def _square(offsets: NDArray) -> NDArray:
     return np.einsum("ij,ij->i", offsets, offsets)
-
-
-def _choose(
-    mine: NDArray, tree: cKDTree, excluded: NDArray[np.int64], k: int, fallback: bool = True
-) -> tuple[NDArray[np.int64], NDArray]:
-    """The nearest slot not in ``excluded`` among each robot's ``k`` nearest, then among its
-    ``4 k`` nearest (a bounded search: the cost stays O(k) per robot); if all of those are
-    excluded, the nearest outright (``fallback``) or -1."""
-    best, distance = _nearest_free(mine, tree, excluded, k)
-    crowded = best < 0
-    wider = min(tree.n, 4 * k)
-    if crowded.any() and wider > k:
-        best[crowded], distance[crowded] = _nearest_free(
-            mine[crowded], tree, _rows(excluded, crowded, tree.n), wider
-        )
-    stuck = best < 0
-    if fallback and stuck.any():
-        distance[stuck], best[stuck] = tree.query(mine[stuck])
-    return best, distance
-
-
-def _rows(keys: NDArray[np.int64], rows: NDArray[np.bool_], count: int) -> NDArray[np.int64]:
-    """Keys (row * count + slot) renumbered to the chosen ``rows`` only."""
-    remap = np.full(len(rows), -1, dtype=np.int64)
-    remap[rows] = np.arange(int(rows.sum()))
-    owner, slot = np.divmod(keys, count)
-    picked = remap[owner] >= 0
-    return remap[owner[picked]] * count + slot[picked]
-
-
-def _nearest_free(
-    mine: NDArray, tree: cKDTree, blocked_keys: NDArray[np.int64], k: int
-) -> tuple[NDArray[np.int64], NDArray]:
-    """Each robot's nearest slot among its ``k`` nearest that no nearer neighbour claims
-    (-1 if all are claimed), and its distance (m)."""
-    count = tree.n
-    distance, slot = tree.query(mine, k=k)
-    distance, slot = distance.reshape(len(mine), k), slot.reshape(len(mine), k)
-    free = ~_contains(blocked_keys, np.arange(len(mine))[:, None] * count + slot)
-    first = np.argmax(free, axis=1)
-    rows = np.arange(len(mine))
-    found = free[rows, first]
-    return np.where(found, slot[rows, first], -1), np.where(found, distance[rows, first], np.inf)
 
 
 def _blocked(

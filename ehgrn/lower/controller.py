@@ -16,7 +16,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
-from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotIndex, claim_slots
+from ehgrn.lower.claims import (
+    UNCLAIMED,
+    NeighbourClaims,
+    SlotIndex,
+    claim_slots,
+    vouch_vacancies,
+)
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.lower.messages import (
@@ -77,7 +83,8 @@ class ControllerSettings:
     #: The obstacle safety layer under the GRN (``lower.safety``); off: the paper's lower layer.
     safety: bool = True
     body_radius: float = 0.037  # m, for the safety layer's barrier
-    #: m, the radio's nominal range: a claim round takes no slot farther than this
+    #: m, the radio's nominal range: a robot takes a slot nobody claims without a neighbour
+    #: vouching for it only within half of it (``lower/claims.py``)
     comm_range: float = np.inf
     #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
     message_memory: float = 1.0
@@ -129,6 +136,8 @@ class SwarmController:
         self.claim = np.full(count, UNCLAIMED, dtype=np.int64)
         self.claim_distance = np.full(count, np.inf)
         self.swap_with = np.full(count, NOBODY, dtype=np.int64)
+        self.vacancy = np.full((count, 2), np.nan)
+        self.vacancy_hops = np.zeros(count, dtype=np.int64)
         self.organising = np.zeros(count, dtype=bool)
         self.steering_to = np.full((count, 2), np.nan)
         self.target_stamps = np.full((count, self.target_count), -np.inf)
@@ -149,6 +158,8 @@ class SwarmController:
                 "claim",
                 "claim_distance",
                 "swap_with",
+                "vacancy",
+                "vacancy_hops",
                 "organising",
                 "position",
             ),
@@ -314,6 +325,8 @@ class SwarmController:
             "claim": claim,
             "claim_distance": np.where(np.isfinite(claim[:, 0]), self.claim_distance, np.inf),
             "swap_with": self.swap_with.copy(),
+            "vacancy": self.vacancy.copy(),
+            "vacancy_hops": self.vacancy_hops.copy(),
         }
 
     # Upper layer -------------------------------------------------------------------------
@@ -466,6 +479,7 @@ class SwarmController:
         holding = (self.pattern_of >= 0) & sensing.active
         rule = self.settings.slot_rule
         heard = self._heard_claims() if rule == "claims" else None
+        self.vacancy[:] = np.nan
         if heard is not None:
             # each pattern's claim round sees only the claims its own holders heard
             listening = holding[heard.receivers]
@@ -488,7 +502,16 @@ class SwarmController:
                     self.swap_with[group],
                     steady,
                     index=self._slot_index(index),
-                    reach=self.settings.comm_range,
+                    verify=0.5 * self.settings.comm_range,
+                )
+                self.vacancy[group], self.vacancy_hops[group] = vouch_vacancies(
+                    sensing.positions,
+                    group,
+                    claims,
+                    slots,
+                    heard.subset(heard_by.get(index, _NO_ROWS)),
+                    0.5 * self.settings.comm_range,
+                    index=self._slot_index(index),
                 )
             elif rule == "assignment":
                 claims = _central_assignment(sensing.positions[group], slots)
@@ -506,7 +529,7 @@ class SwarmController:
 
     def _steer_unclaimed(self, positions: NDArray, robots: NDArray[np.int64], pattern: int) -> None:
         """A robot left without a claim steers to its nearest slot (Eq. 20) without claiming
-        it, so it stays by the pattern until a slot frees up within its radio range."""
+        it, so it stays by the pattern until it learns of a free slot."""
         if len(robots):
             _, nearest = self._slot_index(pattern).tree.query(positions[robots])
             self.steering_to[robots] = self._slot_index(pattern).slots[nearest]
@@ -525,6 +548,8 @@ class SwarmController:
             memory.values["claim_distance"],
             memory.values["position"],
             memory.values["swap_with"],
+            memory.values["vacancy"],
+            memory.values["vacancy_hops"],
         )
 
     def _follow_organisers(self, sensing: Sensing) -> None:
