@@ -4,9 +4,11 @@ Usage: python tools/bench_claims.py [--robots 100 1000] [--rounds 30]
 
 N robots stand near a ring of N slots (0.5 m normal scatter) (radius grows with N so that slot
 spacing stays 0.5 m); each robot hears the claims of the robots within 2 m (a bounded
-neighbourhood, as a radio range at fixed density gives). Reports the median time (ms) of one
-claims round (``lower/claims.py``, every robot at once) after the claims settle, the number
-of rounds until no claim changes, the distinct slots claimed, and the median time of one
+neighbourhood, as a radio range at fixed density gives) and checks slots within half that
+(``verify``). Reports the median time (ms) of one claims round with its vacancy messages
+(``claim_slots`` then ``vouch_vacancies``, every robot at once: the assignment's cost per
+control step) over the second half of the rounds, the number of rounds until no claim
+changes, the distinct slots claimed, the robots left unclaimed, and the median time of one
 central minimum-squared-distance solve (``scipy.optimize.linear_sum_assignment``, O(N^3)).
 """
 
@@ -18,7 +20,7 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, claim_slots
+from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotIndex, claim_slots, vouch_vacancies
 from ehgrn.lower.controller import _central_assignment
 
 HEARING = 2.0  # m
@@ -32,14 +34,21 @@ def scene(count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]
     return robots, slots
 
 
-def heard(robots, slots, claims, proposals) -> NeighbourClaims:
+def heard(robots, slots, claims, proposals, vacancies, hops) -> NeighbourClaims:
     pairs = cKDTree(robots).query_pairs(HEARING, output_type="ndarray")
     receivers = np.concatenate([pairs[:, 0], pairs[:, 1]])
     senders = np.concatenate([pairs[:, 1], pairs[:, 0]])
     points = np.where(claims[senders, None] >= 0, slots[np.maximum(claims[senders], 0)], np.nan)
     distances = np.linalg.norm(robots[senders] - points, axis=1)
     return NeighbourClaims(
-        receivers, senders, points, distances, robots[senders], proposals[senders]
+        receivers,
+        senders,
+        points,
+        distances,
+        robots[senders],
+        proposals[senders],
+        vacancies[senders],
+        hops[senders],
     )
 
 
@@ -49,11 +58,19 @@ def bench(count: int, rounds: int) -> dict:
     everyone = np.arange(count)
     claims = np.full(count, UNCLAIMED, dtype=np.int64)
     proposals = np.full(count, -1, dtype=np.int64)
+    vacancies, hops = np.full((count, 2), np.nan), np.zeros(count, dtype=np.int64)
+    index_of_slots = SlotIndex.of(slots)  # built once per pattern copy in a run
+    verify = HEARING / 2
     times, settled = [], None
     for index in range(rounds):
-        inbox = heard(robots, slots, claims, proposals)
+        inbox = heard(robots, slots, claims, proposals, vacancies, hops)
         started = time.perf_counter()
-        new, proposals = claim_slots(robots, everyone, claims, slots, inbox, proposals)
+        new, proposals = claim_slots(
+            robots, everyone, claims, slots, inbox, proposals, index=index_of_slots, verify=verify
+        )
+        vacancies, hops = vouch_vacancies(
+            robots, everyone, new, slots, inbox, verify, index=index_of_slots
+        )
         times.append(time.perf_counter() - started)
         if settled is None and np.array_equal(new, claims):
             settled = index
@@ -67,7 +84,8 @@ def bench(count: int, rounds: int) -> dict:
         "robots": count,
         "claims_ms": 1e3 * float(np.median(times[len(times) // 2 :])),
         "rounds_to_settle": settled,
-        "distinct": int(len(np.unique(claims))),
+        "distinct": int(len(np.unique(claims[claims >= 0]))),
+        "unclaimed": int(np.sum(claims < 0)),
         "central_ms": 1e3 * float(np.median(central)),
     }
 
@@ -77,13 +95,16 @@ def main() -> None:
     parser.add_argument("--robots", type=int, nargs="+", default=[100, 1000])
     parser.add_argument("--rounds", type=int, default=30)
     arguments = parser.parse_args()
-    print("| robots | claims round (ms) | rounds to settle | distinct slots | central solve (ms) |")
-    print("|---|---|---|---|---|")
+    print(
+        "| robots | claims round (ms) | rounds to settle | distinct slots | unclaimed |"
+        " central solve (ms) |"
+    )
+    print("|---|---|---|---|---|---|")
     for count in arguments.robots:
         row = bench(count, arguments.rounds)
         print(
             f"| {row['robots']} | {row['claims_ms']:.2f} | {row['rounds_to_settle']} | "
-            f"{row['distinct']} | {row['central_ms']:.1f} |",
+            f"{row['distinct']} | {row['unclaimed']} | {row['central_ms']:.1f} |",
             flush=True,
         )
 
