@@ -2,9 +2,11 @@
 latency and sensing noise, from the sweeps in sweeps/robustness/.
 
 Usage: python tools/robustness_plot.py RUNS_DIR [--png docs/figures/robustness.png]
-RUNS_DIR holds one sweep output per axis (packet_loss/, latency/, sensing/). The zero point
-of every axis is the ideal run (packet_loss = 0, every other field 0). Prints the table and
-writes the figure.
+RUNS_DIR holds one sweep output per axis (packet_loss/, latency/, sensing/), each from
+``ehgrn sweep sweeps/robustness/AXIS.toml --out RUNS_DIR/AXIS`` (30 family scenes per
+point). The zero point of every axis is the ideal run (packet_loss = 0, every other field
+0). A run that failed with an error counts as a failure. Prints the table (with the success
+rate's 95 % Wilson interval) and writes the figure (the interval as error bars).
 """
 
 from __future__ import annotations
@@ -15,10 +17,12 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
+from ehgrn.sweep.report import wilson_interval
+
 AXES = {"packet_loss": "packet loss", "latency": "latency (s)", "sensing": "sensing noise (m)"}
 
 
-def curve(folder: Path, axis: str, baseline: list[dict]) -> list[tuple[float, float, float, int]]:
+def curve(folder: Path, axis: str, baseline: list[dict]) -> list[tuple]:
     rows = pq.read_table(folder / axis / "results.parquet").to_pylist()
     column = f"noise.{axis}"
     points = {0.0: baseline} if axis != "packet_loss" else {}
@@ -27,13 +31,16 @@ def curve(folder: Path, axis: str, baseline: list[dict]) -> list[tuple[float, fl
     table = []
     for value in sorted(points):
         runs = points[value]
-        caged = [r["caged_fraction"] for r in runs if r.get("caged_fraction") is not None]
+        caged = [r.get("caged_fraction") for r in runs]
+        caged = [c for c in caged if c is not None and np.isfinite(c)]
+        successes = sum(bool(r["success"]) for r in runs)
         table.append(
             (
                 value,
-                float(np.mean([bool(r["success"]) for r in runs])),
-                float(np.mean(caged)),
+                successes / len(runs),
+                float(np.mean(caged)) if caged else float("nan"),
                 len(runs),
+                wilson_interval(successes, len(runs)),
             )
         )
     return table
@@ -47,11 +54,14 @@ def main() -> None:
     loss = pq.read_table(arguments.runs / "packet_loss" / "results.parquet").to_pylist()
     baseline = [row for row in loss if float(row["noise.packet_loss"]) == 0.0]
     curves = {axis: curve(arguments.runs, axis, baseline) for axis in AXES}
-    print("| axis | value | success rate | caged_fraction (mean) | runs |")
+    print("| axis | value | success rate (95 % interval) | caged_fraction (mean) | runs |")
     print("|---|---|---|---|---|")
     for axis, table in curves.items():
-        for value, success, caged, runs in table:
-            print(f"| {axis} | {value:g} | {success:.2f} | {caged:.2f} | {runs} |")
+        for value, success, caged, runs, (low, high) in table:
+            print(
+                f"| {axis} | {value:g} | {success:.2f} ({low:.2f}-{high:.2f}) | {caged:.2f} "
+                f"| {runs} |"
+            )
     import matplotlib
 
     matplotlib.use("Agg")
@@ -60,7 +70,11 @@ def main() -> None:
     figure, panels = plt.subplots(1, 3, figsize=(11, 3.2), sharey=True)
     for panel, (axis, table) in zip(panels, curves.items(), strict=True):
         values = [t[0] for t in table]
-        panel.plot(values, [t[1] for t in table], "o-", label="success rate")
+        rates = np.array([t[1] for t in table])
+        low, high = np.array([t[4] for t in table]).T
+        panel.errorbar(
+            values, rates, yerr=[rates - low, high - rates], fmt="o-", label="success rate"
+        )
         panel.plot(values, [t[2] for t in table], "s--", label="caged_fraction")
         panel.set_xlabel(AXES[axis])
         panel.set_ylim(-0.05, 1.05)
