@@ -13,12 +13,13 @@ neighbourhoods. Claims are compared by slot position, so neighbours holding diff
 versions of a pattern still see each other's claims.
 
 A slot that no heard neighbour claims is free only as far as the robot can know it: within
-``verify`` of the robot (half the radio's range: whoever sits on such a slot is within range
-and heard), or when a neighbour vouches for it. Each robot vouches for one vacancy a round
-(``vouch_vacancies``): its nearest slot within ``verify`` that nobody it hears claims, else
-the nearest vacancy a neighbour vouched for, one hop further (at most ``VACANCY_HOPS``), so
-vacancies travel hop by hop. A robot with nothing free it knows of and nothing to dispute
-stays unclaimed, as the central solve leaves a surplus robot unassigned.
+``verify`` of the robot (the radio's range less r_n: whoever sits within r_n of such a slot
+is within range, so heard), or when a neighbour vouches for it. Each robot vouches for one
+vacancy a round (``vouch_vacancies``): its nearest slot within ``verify`` that nobody it
+hears claims, else the nearest vacancy a neighbour vouched for, one hop further (at most
+``VACANCY_HOPS``), so vacancies travel hop by hop. A robot with nothing free it knows of
+and nothing to dispute stays unclaimed, as the central solve leaves a surplus robot
+unassigned.
 """
 
 from __future__ import annotations
@@ -104,8 +105,8 @@ def claim_slots(
     m^2); when both last messages proposed the same pair, both swap in the same round (each
     sees both proposals). ``index``: the same ``slots`` with their tree, if already built.
     ``verify`` (m): how near a robot a slot nobody claims must be to count as free without a
-    neighbour vouching for it (module docstring); a claim farther than twice that (the
-    radio's range) is kept only while a neighbour vouches for its slot; a robot with no slot to take is ``UNCLAIMED``.
+    neighbour vouching for it (module docstring); a claim farther than that is kept only
+    while a neighbour vouches for its slot; a robot with no slot to take is ``UNCLAIMED``.
     """
     count = len(slots)
     if count == 0 or len(robots) == 0:
@@ -123,8 +124,8 @@ def claim_slots(
     held_slot = np.where(held, current, 0)
     held_keys = np.arange(len(robots)) * count + held_slot
     keep = held & ~_contains(blocked_keys, held_keys)
-    # a claim beyond the radio's range (2 verify) holds only while a neighbour vouches for it
-    far = np.linalg.norm(mine - slots[held_slot], axis=1) > 2.0 * verify
+    # a claim beyond what the robot can check holds only while a neighbour vouches for it
+    far = np.linalg.norm(mine - slots[held_slot], axis=1) > verify
     keep &= ~far | _contains(vouched_keys, held_keys)
     claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
     moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again

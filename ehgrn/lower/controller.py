@@ -36,7 +36,7 @@ from ehgrn.lower.messages import (
     run_starts,
     subtree_counts,
 )
-from ehgrn.lower.safety import SafetyLayer
+from ehgrn.lower.safety import SafetyLayer, SafetyOptions
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import ClusterCache, Pattern, PatternField, generate_patterns
@@ -83,8 +83,10 @@ class ControllerSettings:
     #: The obstacle safety layer under the GRN (``lower.safety``); off: the paper's lower layer.
     safety: bool = True
     body_radius: float = 0.037  # m, for the safety layer's barrier
+    #: m, std per axis of the sensed positions (the sensor's spec): widens the safety margin
+    sensing_noise: float = 0.0
     #: m, the radio's nominal range: a robot takes a slot nobody claims without a neighbour
-    #: vouching for it only within half of it (``lower/claims.py``)
+    #: vouching for it only within this range less r_n (``lower/claims.py``)
     comm_range: float = np.inf
     #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
     message_memory: float = 1.0
@@ -120,7 +122,15 @@ class SwarmController:
             upper_options or UpperLayerOptions(), slot_spacing=settings.neighbourhood_radius
         )
         self.lower_options = lower_options or LowerLayerOptions()
-        self.safety = SafetyLayer(robot_count, settings.body_radius) if settings.safety else None
+        self.safety = (
+            SafetyLayer(
+                robot_count,
+                settings.body_radius,
+                SafetyOptions.for_sensing_noise(settings.sensing_noise),
+            )
+            if settings.safety
+            else None
+        )
         self.target_count, self.obstacle_count = target_count, obstacle_count
         self.reset(np.random.default_rng(0))
 
@@ -502,7 +512,7 @@ class SwarmController:
                     self.swap_with[group],
                     steady,
                     index=self._slot_index(index),
-                    verify=0.5 * self.settings.comm_range,
+                    verify=self._verify_range(),
                 )
                 self.vacancy[group], self.vacancy_hops[group] = vouch_vacancies(
                     sensing.positions,
@@ -510,7 +520,7 @@ class SwarmController:
                     claims,
                     slots,
                     heard.subset(heard_by.get(index, _NO_ROWS)),
-                    0.5 * self.settings.comm_range,
+                    self._verify_range(),
                     index=self._slot_index(index),
                 )
             elif rule == "assignment":
@@ -526,6 +536,11 @@ class SwarmController:
                 sensing.positions[group] - slots[np.maximum(claims, 0)], axis=1
             )
         self._follow_organisers(sensing)
+
+    def _verify_range(self) -> float:
+        """m: a robot on a slot this near is heard (radio range less r_n, at least r_n)."""
+        reach = self.settings.neighbourhood_radius
+        return max(self.settings.comm_range - reach, reach)
 
     def _steer_unclaimed(self, positions: NDArray, robots: NDArray[np.int64], pattern: int) -> None:
         """A robot left without a claim steers to its nearest slot (Eq. 20) without claiming

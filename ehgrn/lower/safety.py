@@ -53,6 +53,18 @@ class SafetyOptions:
         0.1, "headings kept while escaping leave this much speed to spare (m/s)"
     )
 
+    @classmethod
+    def for_sensing_noise(cls, sensing: float) -> SafetyOptions:
+        """The defaults widened for sensed obstacle positions with ``sensing`` (m) std per
+        axis: three std more margin (the barrier is kept on the estimated gap), and a
+        velocity window that grows with the noise so that the velocity estimate's noise
+        (about sqrt(2) sensing / (window * period)) stays near that of 0.01 m at 4 steps."""
+        base = cls()
+        if sensing <= 0.0:
+            return base
+        window = int(np.clip(np.ceil(base.velocity_window * sensing / 0.01), 4, 20))
+        return cls(margin=base.margin + 3.0 * sensing, velocity_window=window)
+
 
 class ObstacleVelocityEstimator:
     """Each robot's estimate of each obstacle's velocity from its own sightings: the

@@ -129,6 +129,7 @@ class Simulation:
                 body_radius=BODY_RADIUS,
                 slot_rule=scene.slot_rule,
                 comm_range=scene.comm_range,
+                sensing_noise=scene.noise.sensing,
                 speed_margin=PROFILES[scene.profile].speed_margin,
             ),
             scene.requirement,
