@@ -8,8 +8,10 @@ import pytest
 from ehgrn.errors import InputError
 from ehgrn.jobs import scene_pattern
 from ehgrn.lower.drive import wheel_speeds
+from ehgrn.lower.messages import Detections
 from ehgrn.lower.safety import (
     ObstacleVelocityEstimator,
+    SafetyLayer,
     SafetyOptions,
     barrier_constraints,
     filter_velocity,
@@ -251,3 +253,31 @@ def test_off_it_is_absent_and_on_it_changes_nothing_far_from_obstacles():
             simulation.control_step(index)
         poses[safety] = simulation.poses()[0].copy()
     assert np.array_equal(poses["true"], poses["false"])
+
+
+def _closest_approach(options: SafetyOptions, seed: int, sensing: float = 0.03) -> float:
+    """A robot that wants to back toward an obstacle closing in at 0.38 m/s, the obstacle
+    sensed with ``sensing`` (m) noise per axis: its smallest true clearance (m)."""
+    rng = np.random.default_rng(seed)
+    layer = SafetyLayer(1, 0.037, options)
+    robot, obstacle, closest = np.zeros((1, 2)), np.array([-3.0, 0.0]), np.inf
+    for _ in range(200):
+        obstacle = obstacle + np.array([0.38 * 0.05, 0.0])
+        sensed = obstacle + rng.normal(0.0, sensing, 2)
+        seen = Detections(np.array([0]), np.array([0]), sensed[None], 1)
+        velocity, _ = layer.filter(
+            np.array([[-0.3, 0.0]]), robot, np.zeros(1), seen, np.array([1.0]), 0.77, 0.05
+        )
+        robot = robot + 0.05 * velocity
+        closest = min(closest, float(np.linalg.norm(robot[0] - obstacle)) - 1.037)
+    return closest
+
+
+def test_sensing_noise_widens_the_safety_margin_by_three_standard_deviations():
+    assert SafetyOptions.for_sensing_noise(0.0) == SafetyOptions()
+    noisy = SafetyOptions.for_sensing_noise(0.03)
+    assert noisy.margin == pytest.approx(SafetyOptions().margin + 0.09)
+    assert noisy.velocity_window > SafetyOptions().velocity_window
+    plain = [_closest_approach(SafetyOptions(), seed) for seed in range(6)]
+    widened = [_closest_approach(noisy, seed) for seed in range(6)]
+    assert min(widened) > 0.15 > max(plain)
