@@ -4,7 +4,7 @@ Usage: python tools/bench_claims.py [--robots 100 1000] [--rounds 30]
 
 N robots stand near a ring of N slots (0.5 m normal scatter) (radius grows with N so that slot
 spacing stays 0.5 m); each robot hears the claims of the robots within 2 m (a bounded
-neighbourhood, as a radio range at fixed density gives) and checks slots within half that
+neighbourhood, as a radio range at fixed density gives) and checks slots within that less r_n
 (``verify``). Reports the median time (ms) of one claims round with its vacancy messages
 (``claim_slots`` then ``vouch_vacancies``, every robot at once: the assignment's cost per
 control step) over the second half of the rounds, the number of rounds until no claim
@@ -24,6 +24,7 @@ from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotIndex, claim_slot
 from ehgrn.lower.controller import _central_assignment
 
 HEARING = 2.0  # m
+NEIGHBOURHOOD = 0.4  # m, r_n
 
 
 def scene(count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -60,7 +61,7 @@ def bench(count: int, rounds: int) -> dict:
     proposals = np.full(count, -1, dtype=np.int64)
     vacancies, hops = np.full((count, 2), np.nan), np.zeros(count, dtype=np.int64)
     index_of_slots = SlotIndex.of(slots)  # built once per pattern copy in a run
-    verify = HEARING / 2
+    verify = HEARING - NEIGHBOURHOOD  # as the controller: radio range less r_n
     times, settled = [], None
     for index in range(rounds):
         inbox = heard(robots, slots, claims, proposals, vacancies, hops)
