@@ -163,12 +163,13 @@ class _Known:
 
     def free(self, keys: NDArray[np.int64], distance: NDArray) -> NDArray[np.bool_]:
         """Nobody heard claims it, and it is near enough to know or vouched for."""
-        known = (distance <= self.verify) | _contains(self.vouched, keys)
-        return known & ~_contains(self.claimed, keys)
+        known = (distance <= self.verify) | _contains(self.vouched, keys, ordered=True)
+        return known & ~_contains(self.claimed, keys, ordered=True)
 
     def disputable(self, keys: NDArray[np.int64], distance: NDArray) -> NDArray[np.bool_]:
         """A heard neighbour claims it, and none from nearer."""
-        return _contains(self.claimed, keys) & ~_contains(self.blocked, keys)
+        claimed = _contains(self.claimed, keys, ordered=True)
+        return claimed & ~_contains(self.blocked, keys, ordered=True)
 
 
 def _next_claims(
@@ -182,7 +183,7 @@ def _next_claims(
     owner, slot = np.divmod(known.vouched, count)
     local = np.full(len(mine), -1, dtype=np.int64)
     local[rows] = np.arange(len(rows))
-    usable = (local[owner] >= 0) & ~_contains(known.claimed, known.vouched)
+    usable = (local[owner] >= 0) & ~_contains(known.claimed, known.vouched, ordered=True)
     if usable.any():
         owner, slot = local[owner[usable]], slot[usable]
         gap = np.linalg.norm(mine[rows[owner]] - tree.data[slot], axis=1)
@@ -291,7 +292,7 @@ def vouch_vacancies(
         same = gap <= index.tolerance
         edges, slot = edges[same], np.asarray(slot, dtype=np.int64)[same]
         owner = local[heard.receivers[edges]]
-        relay = ~found[owner] & ~_contains(claimed, owner * count + slot)
+        relay = ~found[owner] & ~_contains(claimed, owner * count + slot, ordered=True)
         edges, slot, owner = edges[relay], slot[relay], owner[relay]
         if len(owner):
             gap = np.linalg.norm(positions[robots[owner]] - slots[slot], axis=1)
@@ -401,11 +402,15 @@ def _blocked(
     return keys[nearer], keys
 
 
-def _contains(keys: NDArray[np.int64], values: NDArray[np.int64]) -> NDArray[np.bool_]:
-    """Whether each of ``values`` is one of ``keys`` (``np.isin``, by a binary search)."""
+def _contains(
+    keys: NDArray[np.int64], values: NDArray[np.int64], ordered: bool = False
+) -> NDArray[np.bool_]:
+    """Whether each of ``values`` is one of ``keys`` (``np.isin``, by a binary search;
+    ``ordered``: ``keys`` are sorted already)."""
     if len(keys) == 0:
         return np.zeros(np.shape(values), dtype=bool)
-    keys = np.sort(keys)
+    if not ordered:
+        keys = np.sort(keys)
     at = np.minimum(np.searchsorted(keys, values), len(keys) - 1)
     return keys[at] == values
 
