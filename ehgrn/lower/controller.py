@@ -16,7 +16,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
-from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotIndex, claim_slots
+from ehgrn.lower.claims import (
+    UNCLAIMED,
+    NeighbourClaims,
+    SlotIndex,
+    claim_slots,
+    vouch_vacancies,
+)
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.lower.messages import (
@@ -30,7 +36,7 @@ from ehgrn.lower.messages import (
     run_starts,
     subtree_counts,
 )
-from ehgrn.lower.safety import SafetyLayer
+from ehgrn.lower.safety import SafetyLayer, SafetyOptions
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import ClusterCache, Pattern, PatternField, generate_patterns
@@ -70,13 +76,18 @@ class ControllerSettings:
     wheel_radius: float  # m
     obstacles_in_upper_layer: bool = True
     #: one of ``SLOT_RULES``
-    slot_rule: str = "assignment"
+    slot_rule: str = "claims"
     #: Wheel rims are commanded to at most (1 - margin) * max_speed: on the planar base the
     #: body was measured up to 2.5 % past its rims when it re-accelerates (docs/model.md).
     speed_margin: float = 0.04
     #: The obstacle safety layer under the GRN (``lower.safety``); off: the paper's lower layer.
     safety: bool = True
     body_radius: float = 0.037  # m, for the safety layer's barrier
+    #: m, std per axis of the sensed positions (the sensor's spec): widens the safety margin
+    sensing_noise: float = 0.0
+    #: m, the radio's nominal range: a robot takes a slot nobody claims without a neighbour
+    #: vouching for it only within this range less r_n (``lower/claims.py``)
+    comm_range: float = np.inf
     #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
     message_memory: float = 1.0
     #: rounds the convergecast count must hold still before a leader uses it (it swings
@@ -111,7 +122,15 @@ class SwarmController:
             upper_options or UpperLayerOptions(), slot_spacing=settings.neighbourhood_radius
         )
         self.lower_options = lower_options or LowerLayerOptions()
-        self.safety = SafetyLayer(robot_count, settings.body_radius) if settings.safety else None
+        self.safety = (
+            SafetyLayer(
+                robot_count,
+                settings.body_radius,
+                SafetyOptions.for_sensing_noise(settings.sensing_noise),
+            )
+            if settings.safety
+            else None
+        )
         self.target_count, self.obstacle_count = target_count, obstacle_count
         self.reset(np.random.default_rng(0))
 
@@ -127,6 +146,8 @@ class SwarmController:
         self.claim = np.full(count, UNCLAIMED, dtype=np.int64)
         self.claim_distance = np.full(count, np.inf)
         self.swap_with = np.full(count, NOBODY, dtype=np.int64)
+        self.vacancy = np.full((count, 2), np.nan)
+        self.vacancy_hops = np.zeros(count, dtype=np.int64)
         self.organising = np.zeros(count, dtype=bool)
         self.steering_to = np.full((count, 2), np.nan)
         self.target_stamps = np.full((count, self.target_count), -np.inf)
@@ -147,6 +168,8 @@ class SwarmController:
                 "claim",
                 "claim_distance",
                 "swap_with",
+                "vacancy",
+                "vacancy_hops",
                 "organising",
                 "position",
             ),
@@ -312,6 +335,8 @@ class SwarmController:
             "claim": claim,
             "claim_distance": np.where(np.isfinite(claim[:, 0]), self.claim_distance, np.inf),
             "swap_with": self.swap_with.copy(),
+            "vacancy": self.vacancy.copy(),
+            "vacancy_hops": self.vacancy_hops.copy(),
         }
 
     # Upper layer -------------------------------------------------------------------------
@@ -464,6 +489,7 @@ class SwarmController:
         holding = (self.pattern_of >= 0) & sensing.active
         rule = self.settings.slot_rule
         heard = self._heard_claims() if rule == "claims" else None
+        self.vacancy[:] = np.nan
         if heard is not None:
             # each pattern's claim round sees only the claims its own holders heard
             listening = holding[heard.receivers]
@@ -486,6 +512,16 @@ class SwarmController:
                     self.swap_with[group],
                     steady,
                     index=self._slot_index(index),
+                    verify=self._verify_range(),
+                )
+                self.vacancy[group], self.vacancy_hops[group] = vouch_vacancies(
+                    sensing.positions,
+                    group,
+                    claims,
+                    slots,
+                    heard.subset(heard_by.get(index, _NO_ROWS)),
+                    self._verify_range(),
+                    index=self._slot_index(index),
                 )
             elif rule == "assignment":
                 claims = _central_assignment(sensing.positions[group], slots)
@@ -494,10 +530,24 @@ class SwarmController:
             self.claim[group] = claims
             given = claims >= 0
             self.steering_to[group[given]] = slots[claims[given]]
+            if rule == "claims":
+                self._steer_unclaimed(sensing.positions, group[~given], int(index))
             self.claim_distance[group] = np.linalg.norm(
                 sensing.positions[group] - slots[np.maximum(claims, 0)], axis=1
             )
         self._follow_organisers(sensing)
+
+    def _verify_range(self) -> float:
+        """m: a robot on a slot this near is heard (radio range less r_n, at least r_n)."""
+        reach = self.settings.neighbourhood_radius
+        return max(self.settings.comm_range - reach, reach)
+
+    def _steer_unclaimed(self, positions: NDArray, robots: NDArray[np.int64], pattern: int) -> None:
+        """A robot left without a claim steers to its nearest slot (Eq. 20) without claiming
+        it, so it stays by the pattern until it learns of a free slot."""
+        if len(robots):
+            _, nearest = self._slot_index(pattern).tree.query(positions[robots])
+            self.steering_to[robots] = self._slot_index(pattern).slots[nearest]
 
     def _heard_claims(self) -> NeighbourClaims:
         memory = self.memory
@@ -513,6 +563,8 @@ class SwarmController:
             memory.values["claim_distance"],
             memory.values["position"],
             memory.values["swap_with"],
+            memory.values["vacancy"],
+            memory.values["vacancy_hops"],
         )
 
     def _follow_organisers(self, sensing: Sensing) -> None:
