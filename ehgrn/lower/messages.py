@@ -110,13 +110,50 @@ def run_starts(ordered: NDArray) -> NDArray[np.int64]:
     return np.flatnonzero(np.concatenate([[True], ordered[1:] != ordered[:-1]]))
 
 
+#: Rows from which ``first_per_group`` filters key by key instead of sorting (measured: the
+#: two cross between 500 and 1000 rows).
+SORT_BELOW = 512
+
+
 def first_per_group(groups: NDArray[np.int64], *keys: NDArray) -> NDArray[np.int64]:
     """Index of the best row of each group: rows sorted by ``keys`` (first key most
-    significant, ascending), the first row of every distinct group value."""
-    if len(groups) == 0:
+    significant, ascending, NaN last), the first row of every distinct group value; in
+    ascending group order.
+
+    The rows ``np.lexsort`` on (groups, *keys) puts first. From ``SORT_BELOW`` rows on they
+    are found without a sort (a multi-key sort costs tens of ms on 20 000 rows): key by key,
+    each group keeps only its rows at the group's minimum (one ``minimum.at`` per key over
+    a table indexed by group), then the earliest row."""
+    count = len(groups)
+    if count == 0:
         return np.zeros(0, dtype=np.int64)
-    order = np.lexsort((*reversed(keys), groups))
-    return order[run_starts(groups[order])]
+    if count < SORT_BELOW:
+        order = np.lexsort((*reversed(keys), groups))
+        return order[run_starts(groups[order])]
+    low, high = int(groups.min()), int(groups.max())
+    if low >= 0 and high < 4 * count + 1024:
+        slots, size = groups, high + 1
+    else:  # sparse or negative group values: number them densely, in ascending order
+        values, slots = np.unique(groups, return_inverse=True)
+        size = len(values)
+    rows = np.arange(count)
+    for key in keys:
+        if len(rows) == 0:
+            break
+        slot, value = slots[rows], key[rows]
+        if value.dtype.kind == "f":
+            best = np.full(size, np.nan)
+            np.fmin.at(best, slot, value)
+            at = best[slot]
+            rows = rows[(value == at) | np.isnan(at)]
+        else:
+            value = value.astype(np.int64, copy=False)
+            best = np.full(size, np.iinfo(np.int64).max)
+            np.minimum.at(best, slot, value)
+            rows = rows[value == best[slot]]
+    first = np.full(size, count)
+    np.minimum.at(first, slots[rows], rows)
+    return first[first < count]
 
 
 def merge_sightings(
@@ -169,24 +206,7 @@ class NeighbourMemory:
 
     def update(self, inbox: Inbox, now: float) -> None:
         if len(inbox):
-            receivers = np.concatenate([inbox.receivers, self.receivers])
-            senders = np.concatenate([inbox.senders, self.senders])
-            heard = np.concatenate([np.full(len(inbox), now), self.heard])
-            values = {
-                name: np.concatenate([inbox.fields[name], self.values[name]])
-                if name in self.values
-                else inbox.fields[name]
-                for name in self.names
-            }
-            keys = receivers * self.robot_count + senders
-            order = np.argsort(keys, kind="stable")  # a key's first row is the newest
-            newest = order[run_starts(keys[order])]
-            self.receivers, self.senders, self.heard = (
-                receivers[newest],
-                senders[newest],
-                heard[newest],
-            )
-            self.values = {name: value[newest] for name, value in values.items()}
+            self._merge(inbox, now)
         fresh = self.heard >= now - self.memory - 1e-9
         if not fresh.all():
             self.receivers, self.senders, self.heard = (
@@ -195,6 +215,40 @@ class NeighbourMemory:
                 self.heard[fresh],
             )
             self.values = {name: value[fresh] for name, value in self.values.items()}
+
+    def _merge(self, inbox: Inbox, now: float) -> None:
+        """Take the inbox in: per (receiver, sender) key the inbox's first message replaces
+        what was remembered. Entries stay sorted by key; the remembered ones are sorted
+        already, so only the inbox is sorted and the two are merged by ``searchsorted``."""
+        keys = inbox.receivers * self.robot_count + inbox.senders
+        order = np.argsort(keys, kind="stable")
+        ordered = keys[order]
+        starts = run_starts(ordered)
+        new_rows, new_keys = order[starts], ordered[starts]
+        old_keys = self.receivers * self.robot_count + self.senders
+        where = np.minimum(np.searchsorted(new_keys, old_keys), len(new_keys) - 1)
+        kept = np.flatnonzero(new_keys[where] != old_keys)
+        if len(kept):
+            kept_keys = old_keys[kept]
+            at_new = np.arange(len(new_rows)) + np.searchsorted(kept_keys, new_keys)
+            at_old = np.arange(len(kept)) + np.searchsorted(new_keys, kept_keys)
+
+        def column(new: NDArray, old: NDArray | None) -> NDArray:
+            if old is None or len(kept) == 0:
+                return new
+            merged = np.empty((len(new) + len(kept),) + new.shape[1:], np.result_type(new, old))
+            merged[at_new] = new
+            merged[at_old] = old[kept]
+            return merged
+
+        self.receivers = column(inbox.receivers[new_rows], self.receivers)
+        self.senders = column(inbox.senders[new_rows], self.senders)
+        self.heard = column(np.full(len(new_rows), now), self.heard)
+        values = {}
+        for name in self.names:
+            table, rows = _rows_of(inbox.fields, name)
+            values[name] = column(table[rows[new_rows]], self.values.get(name))
+        self.values = values
 
     def forget(self, robots: NDArray[np.bool_]) -> None:
         """Drop what stopped robots remember and what was heard from them."""

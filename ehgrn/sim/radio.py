@@ -54,8 +54,21 @@ class Radio:
         self.statistics = RadioStatistics()
         self._queue: deque[tuple[int, Inbox]] = deque()
 
-    def links(self, positions: NDArray, active: NDArray[np.bool_]) -> tuple[NDArray, NDArray]:
-        """Directed links (senders, receivers) between working robots within range."""
+    def links(
+        self,
+        positions: NDArray,
+        active: NDArray[np.bool_],
+        all_robots: cKDTree | None = None,
+    ) -> tuple[NDArray, NDArray]:
+        """Directed links (senders, receivers) between working robots within range.
+
+        ``all_robots``: a KD-tree already built over ``positions`` (all robots), used when
+        every robot works (the same tree, so the same links in the same order)."""
+        if all_robots is not None and active.all():
+            pairs = all_robots.query_pairs(self.comm_range, output_type="ndarray")
+            return np.concatenate([pairs[:, 0], pairs[:, 1]]), np.concatenate(
+                [pairs[:, 1], pairs[:, 0]]
+            )
         working = np.flatnonzero(active)
         pairs = cKDTree(positions[working]).query_pairs(self.comm_range, output_type="ndarray")
         first, second = working[pairs[:, 0]], working[pairs[:, 1]]
@@ -67,10 +80,12 @@ class Radio:
         positions: NDArray,
         active: NDArray[np.bool_],
         outbox: dict[str, NDArray],
+        all_robots: cKDTree | None = None,
     ) -> None:
         """Every working robot sends its outbox row in round ``round_index``; ``positions``
-        are the true ones (the physics decides who hears whom)."""
-        senders, receivers = self.links(positions, active)
+        are the true ones (the physics decides who hears whom); ``all_robots`` as in
+        ``links``."""
+        senders, receivers = self.links(positions, active, all_robots)
         kept = (
             self.rng.random(len(senders)) >= self.packet_loss
             if self.packet_loss > 0

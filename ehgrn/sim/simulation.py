@@ -152,6 +152,7 @@ class Simulation:
             default=0.0,
         )
         self._render: tuple[mujoco.MjModel, mujoco.MjData] | None = None
+        self._obstacles_at: tuple[float, NDArray] | None = None
         self.reset()
 
     # State -------------------------------------------------------------------------------
@@ -223,24 +224,36 @@ class Simulation:
         mujoco.mj_camlight(model, data)
         return model, data
 
+    def _obstacle_positions(self, at: float) -> NDArray:
+        """The obstacles' positions (O, 2, m) at ``at`` (s), computed once per instant."""
+        if self._obstacles_at is None or self._obstacles_at[0] != at:
+            self._obstacles_at = (at, self.scene.obstacle_positions(at))
+        return self._obstacles_at[1]
+
     def _move_mocap(self, at: float) -> None:
         if self._static_mocap and at > 0:
             return
         if len(self.arena.target_mocap):
             self.data.mocap_pos[self.arena.target_mocap, :2] = self.targets.positions
         if len(self.arena.obstacle_mocap):
-            self.data.mocap_pos[self.arena.obstacle_mocap, :2] = self.scene.obstacle_positions(at)
+            self.data.mocap_pos[self.arena.obstacle_mocap, :2] = self._obstacle_positions(at)
 
     def sense(self, round_index: int = 0) -> Sensing:
         """Turn the truth into what the robots perceive: their pose estimates, their noisy
         detections and the messages due this round."""
-        scene, now, active = self.scene, self.time, self.active
         positions, headings = self.poses()
+        return self._sense(round_index, positions, headings, cKDTree(positions))
+
+    def _sense(
+        self, round_index: int, positions: NDArray, headings: NDArray, tree: cKDTree
+    ) -> Sensing:
+        """``sense`` on the true poses now and a KD-tree over all robots' positions (the
+        control step shares it with the radio)."""
+        scene, now, active = self.scene, self.time, self.active
         estimate = self.sensors.own_pose(positions, headings)
         self.estimate = estimate
-        tree = cKDTree(positions)
         targets = self.target_positions()
-        obstacles = scene.obstacle_positions(now)
+        obstacles = self._obstacle_positions(now)
         radii = scene.obstacle_radii
         reach = np.full(len(targets), scene.sensing_range)
         return Sensing(
@@ -277,7 +290,9 @@ class Simulation:
 
     def control_step(self, index: int) -> None:
         self._apply_failures()
-        sensing = self.sense(index)
+        positions, headings = self.poses()  # the truth until the physics steps
+        tree = cKDTree(positions)
+        sensing = self._sense(index, positions, headings, tree)
         if index % self.controls_per_upper == 0:
             self.controller.update_patterns(sensing)
             self._fresh_pattern = True
@@ -285,11 +300,12 @@ class Simulation:
         if self.controller.generations != self._generations_seen:  # a new leader's first
             self._generations_seen = self.controller.generations
             self._fresh_pattern = True
-        self.radio.broadcast(index, self.poses()[0], self.active, self.controller.outbox())
+        self.radio.broadcast(
+            index, positions, self.active, self.controller.outbox(), all_robots=tree
+        )
         ctrl = self.data.ctrl
         ctrl[self.arena.left_actuators] = left
         ctrl[self.arena.right_actuators] = right
-        positions, _ = self.poses()
         self.targets.step(
             self.time + self.control_period / 2, self.control_period, positions, self.active
         )
@@ -316,7 +332,7 @@ class Simulation:
         cap and their present speed (a shoved robot), with 2 cm to spare."""
         positions, _ = self.poses()
         gaps = (
-            pairwise_distances(positions, self.scene.obstacle_positions(self.time))
+            pairwise_distances(positions, self._obstacle_positions(self.time))
             - self.scene.obstacle_radii[None]
             - BODY_RADIUS
         )
@@ -356,11 +372,9 @@ class Simulation:
                 )
                 self._speed_limit = SPEED_LIMIT_FACTOR * max(self.scene.max_speed, fastest)
             speed = float(self.planar_speeds().max(initial=0.0))
-            contacts = self.data.contact[: self.data.ncon]
-            robots = (self._shell_to_robot[contacts.geom1] >= 0) & (
-                self._shell_to_robot[contacts.geom2] >= 0
-            )
-            depth = float(-contacts.dist[robots].min(initial=0.0))
+            self._fastest = speed  # both kept for _observe_window, after the same step
+            self._robot_contacts_now = self._robot_contacts()
+            depth = float(-self._robot_contacts_now[2].min(initial=0.0))
             if speed > self._speed_limit:
                 problem = f"a robot at {speed:.3g} m/s, past {self._speed_limit:.3g} m/s"
             elif depth > PENETRATION_LIMIT * BODY_RADIUS:
@@ -371,23 +385,29 @@ class Simulation:
                 f"({problem}); the log, if any, is finished as far as it got"
             )
 
-    def _observe_window(self) -> None:
-        """What a sample instant could miss, kept since the last sample: new robot contacts,
-        the fastest robot, the closest approach to an obstacle."""
-        self._window_max_speed = max(self._window_max_speed, float(self.planar_speeds().max()))
+    def _robot_contacts(self) -> tuple[NDArray, NDArray, NDArray]:
+        """The robot-robot contacts now: the two robots of each and its distance (m,
+        negative: overlap)."""
         contacts = self.data.contact[: self.data.ncon]
         first = self._shell_to_robot[contacts.geom1]
         second = self._shell_to_robot[contacts.geom2]
-        touching = (first >= 0) & (second >= 0) & (contacts.dist <= 0)
-        pairs = {
-            (int(min(a, b)), int(max(a, b)))
-            for a, b in zip(first[touching], second[touching], strict=True)
-        }
+        robots = (first >= 0) & (second >= 0)
+        return first[robots], second[robots], contacts.dist[robots]
+
+    def _observe_window(self) -> None:
+        """What a sample instant could miss, kept since the last sample: new robot contacts,
+        the fastest robot, the closest approach to an obstacle."""
+        self._window_max_speed = max(self._window_max_speed, self._fastest)
+        first, second, dist = self._robot_contacts_now
+        touching = dist <= 0
+        low = np.minimum(first[touching], second[touching]).tolist()
+        high = np.maximum(first[touching], second[touching]).tolist()
+        pairs = set(zip(low, high, strict=True))
         self._new_contacts += len(pairs - self._contacts_now)
         self._contacts_now = pairs
         if len(self.arena.obstacle_geoms):
             positions, _ = self.poses()
-            obstacles = self.scene.obstacle_positions(self.time)
+            obstacles = self._obstacle_positions(self.time)
             clearance = (
                 pairwise_distances(positions, obstacles)
                 - self.scene.obstacle_radii[None]
@@ -413,7 +433,7 @@ class Simulation:
             has_pattern=self.controller.pattern_of >= 0,
             active=self.active.copy(),
             target_positions=_quantise(self.target_positions()),
-            obstacle_positions=_quantise(self.scene.obstacle_positions(self.time)),
+            obstacle_positions=_quantise(self._obstacle_positions(self.time)),
             obstacle_radii=self.scene.obstacle_radii,
             pattern_count=len(held),
             pattern=pattern if self._fresh_pattern else None,

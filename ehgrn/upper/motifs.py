@@ -30,9 +30,19 @@ class Logic(IntEnum):
 
 
 def sigmoid(x: ArrayLike, theta: ArrayLike, slope: float) -> FloatArray:
-    """Eq. 2: ``1 / (1 + exp(-slope (x - theta)))``, numerically safe for any input."""
-    argument = slope * (np.asarray(x) - np.asarray(theta))
-    return 0.5 * (1.0 + np.tanh(0.5 * argument))
+    """Eq. 2: ``1 / (1 + exp(-slope (x - theta)))``, numerically safe for any input.
+
+    Computed as ``0.5 (1 + tanh(0.5 slope (x - theta)))`` in one buffer (the same
+    operations in the same order, without a temporary array per step)."""
+    argument = np.asarray(x) - np.asarray(theta)
+    if not isinstance(argument, np.ndarray) or argument.dtype != np.float64 or np.ndim(slope):
+        return 0.5 * (1.0 + np.tanh(0.5 * (slope * argument)))
+    argument *= slope
+    argument *= 0.5
+    np.tanh(argument, out=argument)
+    argument += 1.0
+    argument *= 0.5
+    return argument
 
 
 def positive(x: ArrayLike, theta: ArrayLike, slope: float) -> FloatArray:
