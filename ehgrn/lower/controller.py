@@ -153,6 +153,7 @@ class SwarmController:
         )
         self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
         self._slot_indices: dict[int, SlotIndex] = {}  # by pattern id, built on first use
+        self._slot_table_cache: tuple | None = None  # see _slot_table
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
         self.pattern_leader: dict[int, int] = {}
         self._next_pattern = 0
@@ -284,13 +285,30 @@ class SwarmController:
     def _claimed_points(self, robots: NDArray[np.int64]) -> NDArray:
         """The position (m) of each robot's claimed slot on the copy it holds (NaN: none)."""
         points = np.full((len(robots), 2), np.nan)
-        held = self.pattern_of[robots]
-        for index, rows in _groups(held, held >= 0):
-            slots = self._slot_index(int(index)).slots
-            rows = rows[self.claim[robots[rows]] >= 0]
-            if len(slots):
-                points[rows] = slots[np.minimum(self.claim[robots[rows]], len(slots) - 1)]
+        held, claim = self.pattern_of[robots], self.claim[robots]
+        rows = np.flatnonzero((held >= 0) & (claim >= 0))
+        if len(rows) == 0:
+            return points
+        ids, starts, sizes, table = self._slot_table()
+        where = np.searchsorted(ids, held[rows])
+        size = sizes[where]
+        given = size > 0
+        rows, where, size = rows[given], where[given], size[given]
+        points[rows] = table[starts[where] + np.minimum(claim[rows], size - 1)]
         return points
+
+    def _slot_table(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray, NDArray]:
+        """Every pattern copy's slots stacked (ids ascending; first row and count of each),
+        rebuilt only when the set of copies changed: one lookup serves all robots."""
+        key = tuple(self.patterns)
+        if self._slot_table_cache is None or self._slot_table_cache[0] != key:
+            ids = np.array(sorted(key), dtype=np.int64)
+            slots = [self.patterns[int(index)].slots for index in ids]
+            sizes = np.array([len(s) for s in slots], dtype=np.int64)
+            starts = np.cumsum(sizes) - sizes
+            table = np.vstack([*slots, np.zeros((0, 2))])
+            self._slot_table_cache = (key, (ids, starts, sizes, table))
+        return self._slot_table_cache[1]
 
     def outbox(self) -> dict[str, NDArray]:
         """Every robot's broadcast for this round (one bounded row per robot)."""

@@ -164,6 +164,8 @@ def merge_sightings(
     if len(inbox) == 0 or stamps.shape[1] == 0:
         return
     table, rows = _rows_of(inbox.fields, stamp_key)  # (M, K), (E,)
+    if np.all(table.max(axis=0) <= stamps.min(axis=0)):
+        return  # no message can be fresher than what every robot holds (a swarm in sight)
     # only the items a sender knows (a finite stamp) can be news: expand those per edge,
     # in (edge, item) order
     known_row, known_item = np.nonzero(table > -np.inf)
