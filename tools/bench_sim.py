@@ -12,9 +12,10 @@ Cases, each in its own process (so that its peak memory is its own):
 
 For each: the full loop's real-time factor (sensing, upper layer, lower layer, drive,
 physics, contact bookkeeping), bare ``mj_step`` replaying the wheel commands the full loop
-gave on the same model, their ratio, the cost per robot-step (wall time of the full loop
-over robots x control steps, in microseconds), the share of the loop spent in the upper
-layer, and the peak resident memory of the process.
+gave on the same model, their ratio (in wall time, and in this process's CPU time, which
+other processes on a shared machine disturb less), the cost per robot-step (wall time of
+the full loop over robots x control steps, in microseconds), the share of the loop spent
+in the upper layer, and the peak resident memory of the process.
 """
 
 from __future__ import annotations
@@ -117,22 +118,26 @@ def measure(scene: Scene) -> dict:
 
     simulation.control_step = recorded
     simulation.controller.update_patterns = timed_update
+    cpu_started = time.process_time()
     full = simulation.run().wall_time
+    cpu_full = time.process_time() - cpu_started
     model, data = simulation.model, simulation.data
     mujoco.mj_resetDataKeyframe(model, data, simulation.arena.spawn_key)
     mujoco.mj_forward(model, data)
     substeps = simulation.physics_per_control
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     for ctrl in commands:
         data.ctrl[:] = ctrl
         mujoco.mj_step(model, data, substeps)
     bare = time.perf_counter() - started
+    cpu_bare = time.process_time() - cpu_started
     seconds = simulation.time
     return {
         "robots": scene.robot_count,
         "seconds": seconds,
         "full": full,
         "bare": bare,
+        "cpu_ratio": cpu_full / cpu_bare,
         "upper_share": upper[0] / full,
         "per_robot_step_us": full / (scene.robot_count * len(commands)) * 1e6,
         "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -173,9 +178,9 @@ def main() -> None:
     cases = [("swarms", int(n)) for n in arguments.robots.split(",")] + [("one", capacity)]
     print(
         "| case | robots | sim s | RTF full loop | RTF bare mj_step | full / bare | "
-        "us per robot-step | upper layer share | peak memory MB |"
+        "full / bare, CPU time | us per robot-step | upper layer share | peak memory MB |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for kind, count in cases + [("fig4", 20)]:
         result = _in_subprocess(kind, count, arguments.seconds)
         name = {"swarms": "sub-swarms of 20", "one": "one swarm", "fig4": "Fig. 4 scene"}[kind]
@@ -183,7 +188,8 @@ def main() -> None:
         print(
             f"| {name} | {result['robots']} | {seconds:g} | "
             f"{seconds / result['full']:.2f} | {seconds / result['bare']:.2f} | "
-            f"{result['full'] / result['bare']:.2f} | {result['per_robot_step_us']:.1f} | "
+            f"{result['full'] / result['bare']:.2f} | {result['cpu_ratio']:.2f} | "
+            f"{result['per_robot_step_us']:.1f} | "
             f"{100 * result['upper_share']:.0f} % | {result['peak_mb']:.0f} |",
             flush=True,
         )

@@ -15,6 +15,7 @@ would still need more than ``MAX_CELLS`` cells is refused before anything is all
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -70,13 +71,22 @@ class SceneScale:
 def target_clusters(targets: NDArray, linkage: float) -> list[NDArray[np.int64]]:
     """Single-linkage clusters of targets (T, 2) at ``linkage`` (m): index arrays, each sorted,
     ordered by their first target. A KD-tree finds the close pairs (no T x T table)."""
-    targets = np.asarray(targets, dtype=float).reshape(-1, 2)
+    targets = np.ascontiguousarray(targets, dtype=float).reshape(-1, 2)
+    clusters = _target_clusters(targets.tobytes(), float(linkage))
+    return [np.array(members, dtype=np.intp) for members in clusters]
+
+
+@lru_cache(maxsize=256)
+def _target_clusters(positions: bytes, linkage: float) -> tuple[tuple[int, ...], ...]:
+    """``target_clusters`` on targets given as their bytes, kept for the targets of the
+    last regenerations (each regeneration asks again for the same ones)."""
+    targets = np.frombuffer(positions, dtype=float).reshape(-1, 2)
     count = len(targets)
     pairs = cKDTree(targets).query_pairs(linkage, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
     _, labels = connected_components(graph, directed=False)
     _, first = np.unique(labels, return_index=True)
-    return [np.flatnonzero(labels == labels[index]) for index in np.sort(first)]
+    return tuple(tuple(np.flatnonzero(labels == labels[i]).tolist()) for i in np.sort(first))
 
 
 def cluster_cells(targets: NDArray, scale: SceneScale) -> int:

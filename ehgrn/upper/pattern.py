@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -183,7 +184,7 @@ def morphogen_field(
     elif not np.all(grid.contains(targets)):
         raise ValueError("a target lies outside the given grid")
     morphogen = morphogen_steady(
-        protein_on_grid(grid, targets, scale.target_sigma),
+        _target_protein(grid, targets.tobytes(), scale.target_sigma),
         protein_on_grid(grid, obstacles, scale.obstacle_sigma),
         genome.theta,
         genome.regulation,
@@ -191,6 +192,15 @@ def morphogen_field(
         options.slope,
     )
     return grid, morphogen
+
+
+@lru_cache(maxsize=32)
+def _target_protein(grid: Grid, targets: bytes, sigma: float) -> NDArray:
+    """p1 on ``grid`` for targets given as their bytes, shared read-only by the
+    regenerations whose targets did not move (an obstacle's move changes only p2)."""
+    protein = protein_on_grid(grid, np.frombuffer(targets, dtype=float).reshape(-1, 2), sigma)
+    protein.flags.writeable = False
+    return protein
 
 
 def generate_patterns(

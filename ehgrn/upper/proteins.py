@@ -11,7 +11,7 @@ the regulation thresholds live.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,23 +43,24 @@ class Grid:
         return (self.ny, self.nx)
 
     def cell_centres(self) -> FloatArray:
-        """All cell centres, (ny * nx, 2), row-major over ``shape``; built once per grid and
-        shared read-only."""
-        return self._cell_centres
-
-    @cached_property
-    def _cell_centres(self) -> FloatArray:
-        xs = self.x0 + self.resolution * np.arange(self.nx)
-        ys = self.y0 + self.resolution * np.arange(self.ny)
-        grid_x, grid_y = np.meshgrid(xs, ys)
-        centres = np.column_stack([grid_x.ravel(), grid_y.ravel()])
-        centres.flags.writeable = False
-        return centres
+        """All cell centres, (ny * nx, 2), row-major over ``shape``; built once per distinct
+        grid (equal grids of successive regenerations share them) and shared read-only."""
+        return _cell_centres(self)
 
     def contains(self, points: NDArray) -> NDArray[np.bool_]:
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         high = np.array([self.x0, self.y0]) + self.resolution * (np.array([self.nx, self.ny]) - 1)
         return np.all((points >= [self.x0, self.y0]) & (points <= high), axis=1)
+
+
+@lru_cache(maxsize=32)
+def _cell_centres(grid: Grid) -> FloatArray:
+    xs = grid.x0 + grid.resolution * np.arange(grid.nx)
+    ys = grid.y0 + grid.resolution * np.arange(grid.ny)
+    grid_x, grid_y = np.meshgrid(xs, ys)
+    centres = np.column_stack([grid_x.ravel(), grid_y.ravel()])
+    centres.flags.writeable = False
+    return centres
 
 
 def protein_field(cells: FloatArray, sources: NDArray, sigma: float) -> FloatArray:
