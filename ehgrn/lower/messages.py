@@ -246,10 +246,12 @@ class NeighbourMemory:
         self.receivers = column(inbox.receivers[new_rows], self.receivers)
         self.senders = column(inbox.senders[new_rows], self.senders)
         self.heard = column(np.full(len(new_rows), now), self.heard)
-        values = {}
+        values, picked = {}, {}
         for name in self.names:
             table, rows = _rows_of(inbox.fields, name)
-            values[name] = column(table[rows[new_rows]], self.values.get(name))
+            if id(rows) not in picked:  # the fields of one broadcast share their rows
+                picked[id(rows)] = (rows, rows[new_rows])
+            values[name] = column(table[picked[id(rows)][1]], self.values.get(name))
         self.values = values
 
     def forget(self, robots: NDArray[np.bool_]) -> None:
@@ -326,7 +328,9 @@ class Election:
         # fewest hops, then the current parent (a lost message does not move the tree: the
         # robot's own row, heard within the memory, still names it), then the freshest
         switch = parent != self.parent[robot]
-        best = first_per_group(robot, leader, hop, switch, -stamp, parent)
+        # (leader, hop, switch) packed into one key of the same order (all three >= 0)
+        ranked = (leader * (int(hop.max(initial=0)) + 1) + hop) * 2 + switch
+        best = first_per_group(robot, ranked, -stamp, parent)
         chosen = robot[best]
         self.leader[chosen] = leader[best]
         self.stamp[chosen] = stamp[best]

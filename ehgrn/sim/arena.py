@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from copy import deepcopy as copy_element
 from dataclasses import dataclass
+from functools import cached_property
 from xml.etree import ElementTree
 
 import mujoco
@@ -57,16 +58,25 @@ class Arena:
     def poses(self, qpos: NDArray) -> tuple[NDArray, NDArray]:
         """Planar positions (N, 2, m) and headings (N,, rad, in [-pi, pi)) from ``qpos``."""
         if self.base == "planar":
-            pose = qpos[self.robot_qpos[:, None] + np.arange(4)]  # x, y, z, yaw
+            pose = qpos[self._pose_rows]  # x, y, z, yaw
             return pose[:, :2], (pose[:, 3] + np.pi) % (2 * np.pi) - np.pi
-        pose = qpos[self.robot_qpos[:, None] + np.arange(7)]  # x, y, z, qw, qx, qy, qz
+        pose = qpos[self._pose_rows]  # x, y, z, qw, qx, qy, qz
         w, x, y, z = pose[:, 3], pose[:, 4], pose[:, 5], pose[:, 6]
         return pose[:, :2], np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+    @cached_property
+    def _pose_rows(self) -> NDArray[np.int64]:
+        """(N, 4) planar or (N, 7) free: each robot's base coordinates in qpos."""
+        return self.robot_qpos[:, None] + np.arange(4 if self.base == "planar" else 7)
+
+    @cached_property
+    def _velocity_rows(self) -> NDArray[np.int64]:
+        return self.robot_qvel[:, None] + np.arange(2)
 
     def planar_velocities(self, qvel: NDArray) -> NDArray:
         """World-frame planar velocities (N, 2, m/s) of the robots' base frames: the first
         two base dofs in both bases (a free joint's linear velocity is in the world frame)."""
-        return qvel[self.robot_qvel[:, None] + np.arange(2)]
+        return qvel[self._velocity_rows]
 
     def set_poses(self, qpos: NDArray, positions: NDArray, headings: NDArray) -> None:
         """Write planar poses into ``qpos`` (on the floor, upright)."""

@@ -110,6 +110,7 @@ class Simulation:
         self.arena: Arena = arena
         self.model = self.arena.model
         self.data = mujoco.MjData(self.model)
+        self._warning_counts = self.data.warning.number  # a view into the data, read each step
         rates = scene.rates
         self.physics_per_control = rates.steps("control", "physics")
         self.controls_per_upper = rates.steps("upper", "control")
@@ -312,7 +313,8 @@ class Simulation:
         self._move_mocap(self.time + self.control_period / 2)
         self._step_physics()
         self._check_physics()
-        self._observe_window()
+        if self.observers:  # only a sample reads the window
+            self._observe_window()
 
     def _step_physics(self) -> None:
         """Step the physics over one control period. While a robot could reach an obstacle
@@ -361,7 +363,7 @@ class Simulation:
         may shove it), or two robots inside each other (a contact deeper than
         ``PENETRATION_LIMIT`` x the body radius).
         """
-        bad = int(self.data.warning.number[_INSTABILITY_INDICES].sum())
+        bad = int(self._warning_counts[_INSTABILITY_INDICES].sum())
         problem = None
         if bad or not np.all(np.isfinite(self.data.qpos)):
             problem = "NaN or MuJoCo instability warning"
@@ -388,7 +390,7 @@ class Simulation:
     def _robot_contacts(self) -> tuple[NDArray, NDArray, NDArray]:
         """The robot-robot contacts now: the two robots of each and its distance (m,
         negative: overlap)."""
-        contacts = self.data.contact[: self.data.ncon]
+        contacts = self.data.contact  # the ncon contacts of the last step
         first = self._shell_to_robot[contacts.geom1]
         second = self._shell_to_robot[contacts.geom2]
         robots = (first >= 0) & (second >= 0)
