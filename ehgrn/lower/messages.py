@@ -156,6 +156,12 @@ def first_per_group(groups: NDArray[np.int64], *keys: NDArray) -> NDArray[np.int
     return first[first < count]
 
 
+#: Sightings tables up to this many cells first check whether any message can be news (two
+#: passes over the tables; worth it for a small swarm that sees every item itself, not for
+#: thousands of robots that each know a few of hundreds of targets).
+QUICK_CHECK_CELLS = 1 << 14
+
+
 def merge_sightings(
     stamps: NDArray, positions: NDArray, inbox: Inbox, stamp_key: str, position_key: str
 ) -> None:
@@ -164,7 +170,7 @@ def merge_sightings(
     if len(inbox) == 0 or stamps.shape[1] == 0:
         return
     table, rows = _rows_of(inbox.fields, stamp_key)  # (M, K), (E,)
-    if np.all(table.max(axis=0) <= stamps.min(axis=0)):
+    if stamps.size <= QUICK_CHECK_CELLS and np.all(table.max(axis=0) <= stamps.min(axis=0)):
         return  # no message can be fresher than what every robot holds (a swarm in sight)
     # only the items a sender knows (a finite stamp) can be news: expand those per edge,
     # in (edge, item) order
