@@ -86,16 +86,14 @@ class Radio:
         are the true ones (the physics decides who hears whom); ``all_robots`` as in
         ``links``."""
         senders, receivers = self.links(positions, active, all_robots)
-        kept = (
-            self.rng.random(len(senders)) >= self.packet_loss
-            if self.packet_loss > 0
-            else np.ones(len(senders), dtype=bool)
-        )
-        senders, receivers = senders[kept], receivers[kept]
-        self.statistics.sent += len(kept)
-        self.statistics.lost += int(len(kept) - kept.sum())
+        sent = len(senders)
+        if self.packet_loss > 0:
+            kept = self.rng.random(sent) >= self.packet_loss
+            senders, receivers = senders[kept], receivers[kept]
+        self.statistics.sent += sent
+        self.statistics.lost += sent - len(senders)
         if self.latency_rounds > 0:
-            self.statistics.delayed += int(kept.sum())
+            self.statistics.delayed += len(senders)
         fields = GatheredFields(outbox, senders)  # the outbox holds this round's copies
         self._queue.append(
             (round_index + 1 + self.latency_rounds, Inbox(senders, receivers, fields))

@@ -103,8 +103,9 @@ class Sensors:
         objects: NDArray,
     ) -> Detections:
         """The (observer, item) sightings of working observers, with their measurements."""
-        keep = active[observers]
-        observers, items = observers[keep], items[keep]
+        if not active.all():
+            keep = active[observers]
+            observers, items = observers[keep], items[keep]
         return Detections(
             observers,
             items,
