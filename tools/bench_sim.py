@@ -1,6 +1,7 @@
 """Benchmark the full simulation loop against bare ``mj_step`` on the same model, in one run.
 
     python tools/bench_sim.py [--seconds 20] [--robots 20,100,1000,5000] [--spacing 0.4]
+                              [--control-hz HZ] [--upper-hz HZ]
 
 Cases, each in its own process (so that its peak memory is its own):
 
@@ -26,12 +27,13 @@ import resource
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from ehgrn.scene import Scene, load_scene, parse_scene
+from ehgrn.scene import Rates, Scene, load_scene, parse_scene
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import preset
 from ehgrn.upper.pattern import generate_patterns
@@ -152,9 +154,21 @@ def _case(kind: str, count: int, seconds: float) -> Scene:
     return load_scene(ROOT / "scenes" / "fig4_two_targets_moving_obstacle.toml")
 
 
-def _in_subprocess(kind: str, count: int, seconds: float) -> dict:
+def _with_rates(scene: Scene, control: float | None, upper: float | None) -> Scene:
+    """``scene`` with its control and upper-layer rates (Hz) replaced where given."""
+    rates = replace(
+        scene.rates,
+        control=control or scene.rates.control,
+        upper=upper or scene.rates.upper,
+    )
+    for slow, fast, _ in rates.PAIRS:
+        rates.steps(slow, fast)  # a rate that does not divide the next is refused
+    return replace(scene, rates=rates)
+
+
+def _in_subprocess(kind: str, count: int, seconds: float, rates: list[str]) -> dict:
     output = subprocess.run(
-        [sys.executable, __file__, "--case", f"{kind}:{count}:{seconds}"],
+        [sys.executable, __file__, "--case", f"{kind}:{count}:{seconds}", *rates],
         check=True,
         capture_output=True,
         text=True,
@@ -167,12 +181,21 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="sim seconds per case")
     parser.add_argument("--robots", default="20,100,1000,5000", help="sub-swarm sizes")
     parser.add_argument("--spacing", type=float, default=0.4, help="m between ring slots")
+    parser.add_argument("--control-hz", type=float, help="control rate of every case")
+    parser.add_argument("--upper-hz", type=float, help="upper-layer rate of every case")
     parser.add_argument("--case", help=argparse.SUPPRESS)  # kind:count:seconds, one process
     arguments = parser.parse_args()
+    rates = [
+        f"--{name}={value}"
+        for name, value in (("control-hz", arguments.control_hz), ("upper-hz", arguments.upper_hz))
+        if value
+    ]
     if arguments.case:
         kind, count, seconds = arguments.case.split(":")
         generate_patterns([[0.0, 0.0]], [], preset("default"), 20)  # one-off start-up costs
-        print(json.dumps(measure(_case(kind, int(count), float(seconds)))))
+        scene = _case(kind, int(count), float(seconds))
+        scene = _with_rates(scene, arguments.control_hz, arguments.upper_hz)
+        print(json.dumps(measure(scene)))
         return
     capacity = ring_capacity(arguments.spacing)
     cases = [("swarms", int(n)) for n in arguments.robots.split(",")] + [("one", capacity)]
@@ -182,7 +205,7 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for kind, count in cases + [("fig4", 20)]:
-        result = _in_subprocess(kind, count, arguments.seconds)
+        result = _in_subprocess(kind, count, arguments.seconds, rates)
         name = {"swarms": "sub-swarms of 20", "one": "one swarm", "fig4": "Fig. 4 scene"}[kind]
         seconds = result["seconds"]
         print(
@@ -195,7 +218,8 @@ def main() -> None:
         )
     print(
         f"\none swarm: {capacity} robots, the ring's length over {arguments.spacing} m; "
-        "a robot-step is one robot for one control step (20 Hz)"
+        "a robot-step is one robot for one control step "
+        f"({arguments.control_hz or Rates().control:g} Hz)"
     )
 
 
