@@ -149,3 +149,37 @@ def test_the_shared_kd_tree_gives_the_radio_the_same_links_in_the_same_order():
     some[::3] = False  # with robots stopped the tree over all of them is not used
     senders, receivers = radio.links(positions, some, cKDTree(positions))
     assert some[senders].all() and some[receivers].all()
+
+
+def _random_sightings(rng, robots, items):
+    stamps = np.where(
+        rng.random((robots, items)) < 0.4, rng.integers(0, 5, (robots, items)), -np.inf
+    )
+    return stamps.astype(float), rng.random((robots, items, 2))
+
+
+def test_known_sightings_merge_like_the_dense_tables_also_when_rounds_are_stacked():
+    from ehgrn.lower.messages import KnownSightings
+    from ehgrn.sim.radio import _stack
+
+    rng = np.random.default_rng(8)
+    robots, items = 9, 4
+    for _ in range(50):
+        rounds = [_random_sightings(rng, robots, items) for _ in range(int(rng.integers(1, 4)))]
+        senders = rng.integers(0, robots * len(rounds), 30)  # rows of the stacked rounds
+        receivers = rng.integers(0, robots, 30)
+        dense = {
+            "stamp": np.concatenate([s for s, _ in rounds]),
+            "where": np.concatenate([p for _, p in rounds]),
+        }
+        sparse = {"known": _stack([KnownSightings.of(s, p) for s, p in rounds])}
+        own_stamps, own_positions = _random_sightings(rng, robots, items)
+        results = []
+        for fields, keys in ((dense, ("stamp", "where")), (sparse, ("known",))):
+            stamps, positions = own_stamps.copy(), own_positions.copy()
+            inbox = Inbox(senders, receivers, GatheredFields(fields, senders))
+            merge_sightings(stamps, positions, inbox, *keys)
+            results.append((stamps, positions))
+        assert np.array_equal(results[0][0], results[1][0])
+        assert np.array_equal(results[0][1], results[1][1])
+    assert not np.array_equal(results[0][0], own_stamps)  # messages did bring news

@@ -24,6 +24,7 @@ from ehgrn.lower.messages import (
     Detections,
     Election,
     Inbox,
+    KnownSightings,
     NeighbourMemory,
     first_per_group,
     merge_sightings,
@@ -177,15 +178,9 @@ class SwarmController:
         self._see(sensing.targets, self.target_stamps, self.target_estimates, now)
         self._see(sensing.obstacles, self.obstacle_stamps, self.obstacle_estimates, now)
         inbox = sensing.inbox
+        merge_sightings(self.target_stamps, self.target_estimates, inbox, "target_sightings")
         merge_sightings(
-            self.target_stamps, self.target_estimates, inbox, "target_stamp", "target_position"
-        )
-        merge_sightings(
-            self.obstacle_stamps,
-            self.obstacle_estimates,
-            inbox,
-            "obstacle_stamp",
-            "obstacle_position",
+            self.obstacle_stamps, self.obstacle_estimates, inbox, "obstacle_sightings"
         )
         sees_target = np.zeros(self.robot_count, dtype=bool)
         sees_target[sensing.targets.observers] = True
@@ -316,10 +311,10 @@ class SwarmController:
         return {
             "position": self.positions.copy(),
             "organising": self.organising.copy(),
-            "target_stamp": self.target_stamps.copy(),
-            "target_position": self.target_estimates.copy(),
-            "obstacle_stamp": self.obstacle_stamps.copy(),
-            "obstacle_position": self.obstacle_estimates.copy(),
+            "target_sightings": KnownSightings.of(self.target_stamps, self.target_estimates),
+            "obstacle_sightings": KnownSightings.of(
+                self.obstacle_stamps, self.obstacle_estimates
+            ),
             "leader": self.election.leader.copy(),
             "leader_stamp": self.election.stamp.copy(),
             "hop": self.election.hop.copy(),

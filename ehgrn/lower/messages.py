@@ -27,7 +27,7 @@ corrections); robots share one clock.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -162,34 +162,89 @@ def first_per_group(groups: NDArray[np.int64], *keys: NDArray) -> NDArray[np.int
 QUICK_CHECK_CELLS = 1 << 14
 
 
+@dataclass(frozen=True)
+class KnownSightings:
+    """A broadcast's sightings table (M robots x K items) as its known entries only (those
+    with a finite stamp): entries ``starts[r]:starts[r + 1]`` are robot r's, in item order.
+    One pass over the table builds it, where a copy of the table would be N x K (30 MB a
+    round at 5000 robots and 250 targets, while each robot knows a few)."""
+
+    starts: NDArray[np.int64]  # (M + 1,)
+    items: NDArray[np.int64]  # (known,)
+    stamps: NDArray  # (known,) s
+    positions: NDArray  # (known, 2) m
+
+    @classmethod
+    def of(cls, stamps: NDArray, positions: NDArray) -> KnownSightings:
+        """From ``stamps`` (M, K) s (-inf: unknown) and ``positions`` (M, K, 2) m."""
+        rows, items = np.nonzero(stamps > -np.inf)
+        starts = np.zeros(len(stamps) + 1, dtype=np.int64)
+        np.cumsum(np.bincount(rows, minlength=len(stamps)), out=starts[1:])
+        return cls(starts, items, stamps[rows, items], positions[rows, items])
+
+    @classmethod
+    def stack(cls, parts: Sequence[KnownSightings]) -> KnownSightings:
+        """Several broadcasts' tables one after the other (rows renumbered in order)."""
+        offsets = np.cumsum([0, *(int(part.starts[-1]) for part in parts[:-1])])
+        return cls(
+            np.concatenate(
+                [parts[0].starts[:1]]
+                + [part.starts[1:] + offset for part, offset in zip(parts, offsets, strict=True)]
+            ),
+            np.concatenate([part.items for part in parts]),
+            np.concatenate([part.stamps for part in parts]),
+            np.concatenate([part.positions for part in parts]),
+        )
+
+    def __len__(self) -> int:
+        return len(self.starts) - 1
+
+
 def merge_sightings(
-    stamps: NDArray, positions: NDArray, inbox: Inbox, stamp_key: str, position_key: str
+    stamps: NDArray,
+    positions: NDArray,
+    inbox: Inbox,
+    stamp_key: str,
+    position_key: str | None = None,
 ) -> None:
     """Keep, per robot and item, the freshest sighting among its own and its inbox (in
-    place). ``stamps`` (N, K) s (-inf: unknown), ``positions`` (N, K, 2) m."""
+    place). ``stamps`` (N, K) s (-inf: unknown), ``positions`` (N, K, 2) m. The inbox field
+    ``stamp_key`` is either a dense (M, K) stamp table, its positions under
+    ``position_key``, or ``KnownSightings`` (positions included)."""
     if len(inbox) == 0 or stamps.shape[1] == 0:
         return
-    table, rows = _rows_of(inbox.fields, stamp_key)  # (M, K), (E,)
-    if stamps.size <= QUICK_CHECK_CELLS and np.all(table.max(axis=0) <= stamps.min(axis=0)):
-        return  # no message can be fresher than what every robot holds (a swarm in sight)
+    table, rows = _rows_of(inbox.fields, stamp_key)  # (M, K) or KnownSightings, (E,)
+    sparse = isinstance(table, KnownSightings)
+    if stamps.size <= QUICK_CHECK_CELLS:
+        newest = table.stamps.max(initial=-np.inf) if sparse else table.max(axis=0)
+        if np.all(newest <= stamps.min(axis=0)):
+            return  # no message can be fresher than what every robot holds (a swarm in sight)
     # only the items a sender knows (a finite stamp) can be news: expand those per edge,
     # in (edge, item) order
-    known_row, known_item = np.nonzero(table > -np.inf)
-    per_row = np.bincount(known_row, minlength=len(table))
-    first_known = np.cumsum(per_row) - per_row
+    if sparse:
+        first_known = table.starts[:-1]
+        per_row, known_item = np.diff(table.starts), table.items
+    else:
+        known_row, known_item = np.nonzero(table > -np.inf)
+        per_row = np.bincount(known_row, minlength=len(table))
+        first_known = np.cumsum(per_row) - per_row
     per_edge = per_row[rows]
     edge = np.repeat(np.arange(len(rows)), per_edge)
     start = np.cumsum(per_edge) - per_edge
-    item = known_item[first_known[rows][edge] + np.arange(len(edge)) - start[edge]]
-    heard = table[rows[edge], item]
+    known = first_known[rows][edge] + np.arange(len(edge)) - start[edge]
+    item = known_item[known]
+    heard = table.stamps[known] if sparse else table[rows[edge], item]
     news = heard > stamps[inbox.receivers[edge], item]
-    edge, item, heard = edge[news], item[news], heard[news]
+    edge, item, heard, known = edge[news], item[news], heard[news], known[news]
     if len(edge) == 0:
         return
     receiver = inbox.receivers[edge]
     best = first_per_group(receiver * stamps.shape[1] + item, -heard)
-    edge, item, receiver = edge[best], item[best], receiver[best]
+    edge, item, receiver, known = edge[best], item[best], receiver[best], known[best]
     stamps[receiver, item] = heard[best]
+    if sparse:
+        positions[receiver, item] = table.positions[known]
+        return
     where, position_rows = _rows_of(inbox.fields, position_key)
     positions[receiver, item] = where[position_rows[edge], item]
 

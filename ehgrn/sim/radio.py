@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from ehgrn.lower.messages import GatheredFields, Inbox
+from ehgrn.lower.messages import GatheredFields, Inbox, KnownSightings
 
 
 @dataclass
@@ -110,7 +110,7 @@ class Radio:
             return due[0]
         # several rounds' broadcasts stacked, each edge pointing at its own round's rows
         names = list(due[0].fields)
-        outbox = {name: np.concatenate([d.fields.outbox[name] for d in due]) for name in names}
+        outbox = {name: _stack([d.fields.outbox[name] for d in due]) for name in names}
         sizes = [len(d.fields.outbox[names[0]]) for d in due]
         offsets = np.cumsum([0, *sizes[:-1]])
         rows = np.concatenate(
@@ -121,3 +121,10 @@ class Radio:
             np.concatenate([d.receivers for d in due]),
             GatheredFields(outbox, rows),
         )
+
+
+def _stack(parts: list) -> NDArray | KnownSightings:
+    """Several rounds' broadcasts of one field, one after the other."""
+    if isinstance(parts[0], KnownSightings):
+        return KnownSightings.stack(parts)
+    return np.concatenate(parts)
