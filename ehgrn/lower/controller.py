@@ -30,6 +30,7 @@ from ehgrn.lower.messages import (
     Detections,
     Election,
     Inbox,
+    KnownSightings,
     NeighbourMemory,
     first_per_group,
     merge_sightings,
@@ -176,6 +177,7 @@ class SwarmController:
         )
         self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
         self._slot_indices: dict[int, SlotIndex] = {}  # by pattern id, built on first use
+        self._slot_table_cache: tuple | None = None  # see _slot_table
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
         self.pattern_leader: dict[int, int] = {}
         self._next_pattern = 0
@@ -199,15 +201,9 @@ class SwarmController:
         self._see(sensing.targets, self.target_stamps, self.target_estimates, now)
         self._see(sensing.obstacles, self.obstacle_stamps, self.obstacle_estimates, now)
         inbox = sensing.inbox
+        merge_sightings(self.target_stamps, self.target_estimates, inbox, "target_sightings")
         merge_sightings(
-            self.target_stamps, self.target_estimates, inbox, "target_stamp", "target_position"
-        )
-        merge_sightings(
-            self.obstacle_stamps,
-            self.obstacle_estimates,
-            inbox,
-            "obstacle_stamp",
-            "obstacle_position",
+            self.obstacle_stamps, self.obstacle_estimates, inbox, "obstacle_sightings"
         )
         sees_target = np.zeros(self.robot_count, dtype=bool)
         sees_target[sensing.targets.observers] = True
@@ -307,13 +303,30 @@ class SwarmController:
     def _claimed_points(self, robots: NDArray[np.int64]) -> NDArray:
         """The position (m) of each robot's claimed slot on the copy it holds (NaN: none)."""
         points = np.full((len(robots), 2), np.nan)
-        held = self.pattern_of[robots]
-        for index, rows in _groups(held, held >= 0):
-            slots = self._slot_index(int(index)).slots
-            rows = rows[self.claim[robots[rows]] >= 0]
-            if len(slots):
-                points[rows] = slots[np.minimum(self.claim[robots[rows]], len(slots) - 1)]
+        held, claim = self.pattern_of[robots], self.claim[robots]
+        rows = np.flatnonzero((held >= 0) & (claim >= 0))
+        if len(rows) == 0:
+            return points
+        ids, starts, sizes, table = self._slot_table()
+        where = np.searchsorted(ids, held[rows])
+        size = sizes[where]
+        given = size > 0
+        rows, where, size = rows[given], where[given], size[given]
+        points[rows] = table[starts[where] + np.minimum(claim[rows], size - 1)]
         return points
+
+    def _slot_table(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray, NDArray]:
+        """Every pattern copy's slots stacked (ids ascending; first row and count of each),
+        rebuilt only when the set of copies changed: one lookup serves all robots."""
+        key = tuple(self.patterns)
+        if self._slot_table_cache is None or self._slot_table_cache[0] != key:
+            ids = np.array(sorted(key), dtype=np.int64)
+            slots = [self.patterns[int(index)].slots for index in ids]
+            sizes = np.array([len(s) for s in slots], dtype=np.int64)
+            starts = np.cumsum(sizes) - sizes
+            table = np.vstack([*slots, np.zeros((0, 2))])
+            self._slot_table_cache = (key, (ids, starts, sizes, table))
+        return self._slot_table_cache[1]
 
     def outbox(self) -> dict[str, NDArray]:
         """Every robot's broadcast for this round (one bounded row per robot)."""
@@ -321,10 +334,10 @@ class SwarmController:
         return {
             "position": self.positions.copy(),
             "organising": self.organising.copy(),
-            "target_stamp": self.target_stamps.copy(),
-            "target_position": self.target_estimates.copy(),
-            "obstacle_stamp": self.obstacle_stamps.copy(),
-            "obstacle_position": self.obstacle_estimates.copy(),
+            "target_sightings": KnownSightings.of(self.target_stamps, self.target_estimates),
+            "obstacle_sightings": KnownSightings.of(
+                self.obstacle_stamps, self.obstacle_estimates
+            ),
             "leader": self.election.leader.copy(),
             "leader_stamp": self.election.stamp.copy(),
             "hop": self.election.hop.copy(),
