@@ -15,8 +15,25 @@ import json
 from multiprocessing import Pool
 from pathlib import Path
 
+import numpy as np
+
+from ehgrn.family import required_gap
 from ehgrn.metrics import failed_criteria
-from ehgrn.scene import load_scene
+from ehgrn.scene import Scene, load_scene
+
+
+def _end_columns(scene: Scene) -> dict:
+    """The required gap and the nearest obstacle surface to a target (m) at the end."""
+    end = scene.duration
+    surfaces = [
+        float(np.linalg.norm(o.trajectory.at(end) - t.at(end))) - o.radius
+        for o in scene.obstacles
+        for t in scene.targets
+    ]
+    return {
+        "required_gap": required_gap(scene, end),
+        "end_obstacle_surface": min(surfaces) if surfaces else None,
+    }
 
 
 def _run(path: str) -> dict:
@@ -30,6 +47,7 @@ def _run(path: str) -> dict:
         "targets": len(scene.targets),
         "obstacles": len(scene.obstacles),
         "cap": scene.max_speed,
+        **_end_columns(scene),
     }
     try:
         row["metrics"] = run_job(path)
@@ -80,6 +98,7 @@ def sweep_rows(folder: Path) -> list[dict]:
             "robots": scene.robot_count,
             "targets": len(scene.targets),
             "obstacles": len(scene.obstacles),
+            **_end_columns(scene),
         }
         if record.get("error"):
             row.update(metrics=None, failed=[f"error: {record['error']}"])
@@ -98,9 +117,10 @@ def report(rows: list[dict]) -> None:
     )
     print(
         "| scene | robots | targets | obstacles | entrapment | max gap (deg) | obstacle contacts "
-        "| min clearance (m) | collisions | max speed (m/s) | failed |"
+        "| min clearance (m) | collisions | max speed (m/s) | nearest obstacle at end (m) "
+        "| required gap at end (deg) | failed |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for row in sorted(rows, key=lambda row: row["scene"]):
         if not row["failed"]:
             continue
@@ -111,8 +131,14 @@ def report(rows: list[dict]) -> None:
             f"{row['obstacles']} | {m.get('entrapment_ratio', float('nan')):.3f} | "
             f"{m.get('max_gap_deg', float('nan')):.0f} | {m.get('obstacle_contacts')} | "
             f"{'-' if clearance is None else f'{clearance:.3f}'} | {m.get('robot_collisions')} | "
-            f"{m.get('max_speed', float('nan')):.3f} | {', '.join(row['failed'])} |"
+            f"{m.get('max_speed', float('nan')):.3f} | "
+            f"{_number(row.get('end_obstacle_surface'))} | "
+            f"{_number(row.get('required_gap'), 0)} | {', '.join(row['failed'])} |"
         )
+
+
+def _number(value: float | None, digits: int = 1) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
 
 
 if __name__ == "__main__":

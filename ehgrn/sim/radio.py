@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from ehgrn.lower.messages import GatheredFields, Inbox
+from ehgrn.lower.messages import GatheredFields, Inbox, KnownSightings
 
 
 @dataclass
@@ -54,8 +54,21 @@ class Radio:
         self.statistics = RadioStatistics()
         self._queue: deque[tuple[int, Inbox]] = deque()
 
-    def links(self, positions: NDArray, active: NDArray[np.bool_]) -> tuple[NDArray, NDArray]:
-        """Directed links (senders, receivers) between working robots within range."""
+    def links(
+        self,
+        positions: NDArray,
+        active: NDArray[np.bool_],
+        all_robots: cKDTree | None = None,
+    ) -> tuple[NDArray, NDArray]:
+        """Directed links (senders, receivers) between working robots within range.
+
+        ``all_robots``: a KD-tree already built over ``positions`` (all robots), used when
+        every robot works (the same tree, so the same links in the same order)."""
+        if all_robots is not None and active.all():
+            pairs = all_robots.query_pairs(self.comm_range, output_type="ndarray")
+            return np.concatenate([pairs[:, 0], pairs[:, 1]]), np.concatenate(
+                [pairs[:, 1], pairs[:, 0]]
+            )
         working = np.flatnonzero(active)
         pairs = cKDTree(positions[working]).query_pairs(self.comm_range, output_type="ndarray")
         first, second = working[pairs[:, 0]], working[pairs[:, 1]]
@@ -67,20 +80,20 @@ class Radio:
         positions: NDArray,
         active: NDArray[np.bool_],
         outbox: dict[str, NDArray],
+        all_robots: cKDTree | None = None,
     ) -> None:
         """Every working robot sends its outbox row in round ``round_index``; ``positions``
-        are the true ones (the physics decides who hears whom)."""
-        senders, receivers = self.links(positions, active)
-        kept = (
-            self.rng.random(len(senders)) >= self.packet_loss
-            if self.packet_loss > 0
-            else np.ones(len(senders), dtype=bool)
-        )
-        senders, receivers = senders[kept], receivers[kept]
-        self.statistics.sent += len(kept)
-        self.statistics.lost += int(len(kept) - kept.sum())
+        are the true ones (the physics decides who hears whom); ``all_robots`` as in
+        ``links``."""
+        senders, receivers = self.links(positions, active, all_robots)
+        sent = len(senders)
+        if self.packet_loss > 0:
+            kept = self.rng.random(sent) >= self.packet_loss
+            senders, receivers = senders[kept], receivers[kept]
+        self.statistics.sent += sent
+        self.statistics.lost += sent - len(senders)
         if self.latency_rounds > 0:
-            self.statistics.delayed += int(kept.sum())
+            self.statistics.delayed += len(senders)
         fields = GatheredFields(outbox, senders)  # the outbox holds this round's copies
         self._queue.append(
             (round_index + 1 + self.latency_rounds, Inbox(senders, receivers, fields))
@@ -97,7 +110,7 @@ class Radio:
             return due[0]
         # several rounds' broadcasts stacked, each edge pointing at its own round's rows
         names = list(due[0].fields)
-        outbox = {name: np.concatenate([d.fields.outbox[name] for d in due]) for name in names}
+        outbox = {name: _stack([d.fields.outbox[name] for d in due]) for name in names}
         sizes = [len(d.fields.outbox[names[0]]) for d in due]
         offsets = np.cumsum([0, *sizes[:-1]])
         rows = np.concatenate(
@@ -108,3 +121,10 @@ class Radio:
             np.concatenate([d.receivers for d in due]),
             GatheredFields(outbox, rows),
         )
+
+
+def _stack(parts: list) -> NDArray | KnownSightings:
+    """Several rounds' broadcasts of one field, one after the other."""
+    if isinstance(parts[0], KnownSightings):
+        return KnownSightings.stack(parts)
+    return np.concatenate(parts)
