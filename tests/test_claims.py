@@ -1,0 +1,283 @@
+"""Unit tests of the decentralised slot claims (``lower/claims.py``), one rule at a time.
+
+Each case is small enough to work out by hand: slots and robots on a few grid points, the
+claims each robot heard written out edge by edge.
+"""
+
+import numpy as np
+
+from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotIndex, claim_slots
+
+
+def _heard(positions, *edges):
+    """Claims heard: each edge ``(receiver, sender, slot point, proposal)``; the sender's
+    distance to the point is measured from its position in ``positions``."""
+    if not edges:
+        none = np.zeros(0, dtype=np.int64)
+        return NeighbourClaims(none, none, np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)), none)
+    receivers, senders, points, proposals = zip(*edges, strict=True)
+    senders = np.array(senders)
+    points = np.array(points, dtype=float)
+    return NeighbourClaims(
+        np.array(receivers),
+        senders,
+        points,
+        np.linalg.norm(positions[senders] - points, axis=1),
+        positions[senders],
+        np.array(proposals),
+    )
+
+
+def _claim(positions, robots, current, slots, *edges, **options):
+    positions = np.asarray(positions, dtype=float)
+    slots = np.asarray(slots, dtype=float)
+    return claim_slots(
+        positions,
+        np.asarray(robots),
+        np.asarray(current),
+        slots,
+        _heard(positions, *edges),
+        **options,
+    )
+
+
+def test_without_slots_or_robots_nobody_claims_or_proposes():
+    claims, proposals = _claim([[0, 0], [1, 0]], [0, 1], [2, 0], np.zeros((0, 2)))
+    assert claims.tolist() == [UNCLAIMED, UNCLAIMED]
+    assert proposals.tolist() == [-1, -1]
+    claims, proposals = _claim([[0, 0]], np.zeros(0, dtype=np.int64), [], [[0, 0]])
+    assert claims.shape == proposals.shape == (0,)
+
+
+def test_a_robot_that_hears_nothing_claims_its_nearest_slot():
+    # one slot, one robot: it takes it
+    claims, proposals = _claim([[2, 2]], [0], [UNCLAIMED], [[0, 0]])
+    assert claims.tolist() == [0] and proposals.tolist() == [-1]
+    # three slots: the nearest, whatever the order
+    slots = [[5, 0], [0, 1], [0, 3]]
+    claims, _ = _claim([[0, 0]], [0], [UNCLAIMED], slots)
+    assert claims.tolist() == [1]
+
+
+def test_a_claim_index_past_the_last_slot_counts_as_no_claim():
+    slots = [[0, 0], [4, 0], [8, 0]]
+    claims, _ = _claim([[3.5, 0]], [0], [3], slots)
+    assert claims.tolist() == [1]
+
+
+def test_an_undisputed_claim_is_kept_even_where_another_slot_is_nearer():
+    slots = [[0, 0], [4, 0], [8, 0]]
+    claims, _ = _claim([[0.1, 0]], [0], [2], slots)
+    assert claims.tolist() == [2]
+
+
+def test_the_farther_claimant_moves_whichever_its_id():
+    """Robot 0 is the farther of two claimants of slot 0: it moves to slot 1, robot 1 keeps
+    slot 0 (the tie rule plays no part: 2 m against 1 m)."""
+    slots = [[0, 0], [3, 0]]
+    positions = [[0, -2], [0, -1]]
+    claims, _ = _claim(positions, [0, 1], [0, 0], slots, (0, 1, slots[0], -1), (1, 0, slots[0], -1))
+    assert claims.tolist() == [1, 0]
+
+
+def test_a_tie_in_distance_leaves_the_slot_to_the_smaller_id():
+    slots = [[0, 0], [3, 0]]
+    for positions in ([[-1, 0], [1, 0]], [[1, 0], [-1, 0]]):
+        claims, _ = _claim(
+            positions, [0, 1], [0, 0], slots, (0, 1, slots[0], -1), (1, 0, slots[0], -1)
+        )
+        assert claims.tolist() == [0, 1]
+
+
+def test_a_neighbour_without_a_claim_does_not_hide_the_claims_of_the_others():
+    """Robot 0 hears robot 1 claim nothing (a NaN point) and robot 2 claim slot 0 from
+    nearer: robot 0 gives slot 0 up for slot 1."""
+    slots = [[0, 0], [0, 3]]
+    positions = np.array([[0, -1.0], [5, 5], [0, -0.5]])
+    claims, _ = _claim(
+        positions, [0], [0], slots, (0, 1, [np.nan, np.nan], -1), (0, 2, slots[0], -1)
+    )
+    assert claims.tolist() == [1]
+
+
+def test_claims_heard_by_a_robot_outside_the_pattern_are_not_its_holders_business():
+    """Robots 0 and 2 hold the pattern; robot 1 does not. What robot 1 heard (a claim on
+    slot 1 from 1 cm) must not move robot 2 off slot 1."""
+    slots = [[0, 0], [2, 0]]
+    positions = np.array([[0, -1.0], [1.99, 0.0], [2, -1.0], [2, 0.01]])
+    claims, _ = _claim(positions, [0, 2], [0, 1], slots, (1, 3, slots[1], -1))
+    assert claims.tolist() == [0, 1]
+
+
+def test_a_claim_within_half_the_slot_spacing_is_a_claim_on_that_slot():
+    slots = np.array([[0, 0], [3, 0], [3, 4]])  # closest pair 3 m apart
+    assert SlotIndex.of(slots).tolerance == 1.5
+    assert SlotIndex.of(slots[:1]).tolerance == np.inf
+    positions = np.array([[0, -2.0], [5, 5]])
+    for offset, disputed in ((1.5, True), (1.6, False)):
+        # robot 1, 0.1 m from the point it claims, claims it from nearer than robot 0
+        point = [0.0, offset]
+        positions[1] = [0.0, offset + 0.1]
+        claims, _ = _claim(positions, [0], [0], slots, (0, 1, point, -1))
+        assert claims.tolist() == ([1] if disputed else [0])
+
+
+def test_a_free_slot_is_taken_before_one_claimed_from_farther():
+    """Slot 1 is robot 0's nearest, but robot 1 claims it (from 2 m); slot 0 is free."""
+    slots = [[0, 2], [0, 1]]
+    positions = np.array([[0, 0.0], [0, -1.0]])
+    claims, _ = _claim(positions, [0], [UNCLAIMED], slots, (0, 1, slots[1], -1))
+    assert claims.tolist() == [0]
+
+
+def test_when_every_slot_is_claimed_the_robot_disputes_one_claimed_from_farther():
+    """Slot 1 (nearest) is claimed from 0.1 m, slot 0 from 5 m: robot 0 (2 m from slot 0)
+    takes slot 0."""
+    slots = [[0, 2], [0, 1]]
+    positions = np.array([[0, 0.0], [0, 1.1], [0, 7.0]])
+    claims, _ = _claim(
+        positions, [0], [UNCLAIMED], slots, (0, 1, slots[1], -1), (0, 2, slots[0], -1)
+    )
+    assert claims.tolist() == [0]
+
+
+def test_a_robot_outnumbering_the_slots_still_heads_for_the_nearest():
+    """The only slot is claimed from nearer: the robot keeps aiming at it (not unclaimed)."""
+    positions = np.array([[0, 0.0], [0, 0.9]])
+    claims, _ = _claim(positions, [0], [UNCLAIMED], [[0, 1]], (0, 1, [0, 1], -1))
+    assert claims.tolist() == [0]
+
+
+def _line(origin):
+    return [[origin + 1.0 * i, 0.0] for i in range(1, 6)]
+
+
+def test_the_search_widens_to_four_times_the_candidates_then_disputes():
+    """``candidates=1``: a robot whose nearest slot is claimed looks at its 4 nearest. Two
+    robots, one per row of five slots 1 m apart (robot 1 is the second row of the search)."""
+    slots = _line(0.0) + _line(100.0)  # slots 0-4 for robot 0, 5-9 for robot 1
+    positions = np.array([[0, 0.0], [100, 0.0], [50, 50.0]])
+    claimant = 2  # claims from 50 m and more: never nearer than robots 0 or 1
+    # nearest claimed, second free: the wider search finds it
+    claims, _ = _claim(
+        positions,
+        [0, 1],
+        [UNCLAIMED, UNCLAIMED],
+        slots,
+        (0, claimant, slots[0], -1),
+        (1, claimant, slots[5], -1),
+        candidates=1,
+    )
+    assert claims.tolist() == [1, 6]
+    # the four nearest claimed, the fifth free: beyond the search, so the robot disputes its
+    # nearest claimed (from farther) rather than travel to the fifth
+    edges = [(0, claimant, slots[i], -1) for i in range(4)]
+    edges += [(1, claimant, slots[i], -1) for i in range(5, 9)]
+    claims, _ = _claim(positions, [0, 1], [UNCLAIMED, UNCLAIMED], slots, *edges, candidates=1)
+    assert claims.tolist() == [0, 5]
+
+
+def test_what_a_robot_keeping_its_claim_heard_does_not_steer_the_others():
+    """Robot 0 keeps slot 0 and heard slot 2 claimed; robots 1 and 2 look again. Slot 2 is
+    robot 2's nearest and nobody robot 2 heard claims it."""
+    slots = [[0, 0], [10, 0], [20, 0]]
+    positions = np.array([[0, -1.0], [10, -1.0], [20, -1.0], [20, -30.0]])
+    claims, _ = _claim(positions, [0, 1, 2], [0, UNCLAIMED, UNCLAIMED], slots, (0, 3, slots[2], -1))
+    assert claims.tolist() == [0, 1, 2]
+
+
+# Swaps: the decentralised 2-opt step ------------------------------------------------------
+
+# Two slots 1 m apart; robot 0 stands on slot 1 but claims slot 0, robot 1 the other way
+# round (no slot at the origin, so a sign slip shows). Before a swap the pair's squared
+# distances sum to 1 + 1, after it to 0 + 0: the profit is 2 m^2.
+CROSSED_SLOTS = np.array([[3.0, 1.0], [4.0, 1.0]])
+CROSSED = np.array([[4.0, 1.0], [3.0, 1.0]])
+
+
+def _crossed(previous=None, answers=(-1, -1), **options):
+    return _claim(
+        CROSSED,
+        [0, 1],
+        [0, 1],
+        CROSSED_SLOTS,
+        (0, 1, CROSSED_SLOTS[1], answers[0]),
+        (1, 0, CROSSED_SLOTS[0], answers[1]),
+        previous=None if previous is None else np.array(previous),
+        **options,
+    )
+
+
+def test_two_robots_on_crossed_slots_propose_then_swap_together():
+    claims, proposals = _crossed()
+    assert claims.tolist() == [0, 1]  # the first round only proposes
+    assert proposals.tolist() == [1, 0]
+    # next round each has proposed to the other and hears the other's proposal: both swap,
+    # and a robot that swapped makes no new offer
+    claims, proposals = _crossed(previous=[1, 0], answers=(0, 1))
+    assert claims.tolist() == [1, 0]
+    assert proposals.tolist() == [-1, -1]
+
+
+def test_a_swap_needs_both_proposals():
+    # robot 0 proposed to robot 1, but robot 1's last message proposed nobody
+    claims, proposals = _crossed(previous=[1, -1], answers=(-1, 1))
+    assert claims.tolist() == [0, 1]
+    assert proposals.tolist() == [1, 0]
+
+
+def test_a_swap_must_gain_more_than_swap_gain():
+    _, proposals = _crossed(swap_gain=2.0)  # the profit is exactly 2 m^2: not more
+    assert proposals.tolist() == [-1, -1]
+    _, proposals = _crossed(swap_gain=1.99)
+    assert proposals.tolist() == [1, 0]
+
+
+def test_the_default_swap_gain_is_a_twentieth_of_a_square_metre():
+    """Half a metre of crossing (0.5 m^2 gained) is worth a swap at the default 0.05 m^2."""
+    slots = np.array([[3.0, 1.0], [3.5, 1.0]])
+    positions = slots[::-1]
+    _, proposals = _claim(
+        positions, [0, 1], [0, 1], slots, (0, 1, slots[1], -1), (1, 0, slots[0], -1)
+    )
+    assert proposals.tolist() == [1, 0]
+
+
+def test_robots_whose_claim_or_pattern_just_changed_do_not_swap():
+    claims, proposals = _crossed(previous=[1, 0], answers=(0, 1), steady=np.array([False, False]))
+    assert claims.tolist() == [0, 1] and proposals.tolist() == [-1, -1]
+
+
+def test_a_neighbour_claiming_nothing_profitable_gets_no_offer():
+    # each robot stands on the slot it claims: trading would only cost
+    slots = np.array([[3.0, 1.0], [4.0, 1.0]])
+    positions = np.array([[3.0, 1.0], [4.0, 1.0]])
+    _, proposals = _claim(
+        positions, [0, 1], [0, 1], slots, (0, 1, slots[1], -1), (1, 0, slots[0], -1)
+    )
+    assert proposals.tolist() == [-1, -1]
+
+
+def test_a_robot_proposes_to_its_most_profitable_partner():
+    """Robot 0 at (4, 2) claims s0 = (3, 1) (2 m^2). Robot 1 at s0 claims s1 = (5, 1):
+    trading gains 2 + 4 - (2 + 0) = 4 m^2. Robot 2 at (3, 1.5) claims s2 = (3, 3): trading
+    gains 2 + 2.25 - (2 + 0.25) = 2 m^2. Robot 0 proposes to robot 1."""
+    slots = np.array([[3.0, 1.0], [5.0, 1.0], [3.0, 3.0]])
+    positions = np.array([[4.0, 2.0], [3.0, 1.0], [3.0, 1.5]])
+    _, proposals = _claim(positions, [0], [0], slots, (0, 1, slots[1], -1), (0, 2, slots[2], -1))
+    assert proposals.tolist() == [1]
+    # without robot 1, robot 2 is the best partner
+    _, proposals = _claim(positions, [0], [0], slots, (0, 2, slots[2], -1))
+    assert proposals.tolist() == [2]
+
+
+def test_a_slot_two_neighbours_claim_is_never_swapped_into():
+    """Robot 1 (the second holder) stands on s1 and claims s0; robot 2, on s0, claims s1, a
+    swap worth 2 m^2. Once robot 3 claims s1 as well, s1 is contested: no offer."""
+    slots = np.array([[3.0, 1.0], [4.0, 1.0], [9.0, 9.0]])
+    positions = np.array([[9.0, 9.0], [4.0, 1.0], [3.0, 1.0], [4.0, 4.0]])
+    edges = [(1, 2, slots[1], -1)]
+    _, proposals = _claim(positions, [0, 1], [2, 0], slots, *edges)
+    assert proposals.tolist() == [-1, 2]
+    _, proposals = _claim(positions, [0, 1], [2, 0], slots, *edges, (1, 3, slots[1], -1))
+    assert proposals.tolist() == [-1, -1]
