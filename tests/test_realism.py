@@ -168,13 +168,19 @@ def test_claims_converge_to_distinct_slots_under_packet_loss_without_a_central_s
     count = 12
     angles = np.linspace(0, 2 * np.pi, count, endpoint=False)
     positions = np.column_stack([4 * np.cos(angles), 4 * np.sin(angles) - 1.0])
-    controller = SwarmController(count, preset("paper"), SETTINGS)
-    radio = Radio(10.0, 0.3, 1, np.random.default_rng(5))
-    bench = Bench(controller, positions, np.zeros((1, 2)), radio=radio, sensing_range=10.0)
-    for _ in range(80):
-        bench.step()
-    claims = controller.claim
-    assert np.all(claims >= 0) and len(np.unique(claims)) == count
+    distinct = {}
+    # the claims rule itself (the settings' default is the central solve); Eq. 20 alone,
+    # on the same run, bunches robots on shared slots
+    for rule in ("claims", "nearest"):
+        settings = dataclasses.replace(SETTINGS, slot_rule=rule)
+        controller = SwarmController(count, preset("paper"), settings)
+        radio = Radio(10.0, 0.3, 1, np.random.default_rng(5))
+        bench = Bench(controller, positions, np.zeros((1, 2)), radio=radio, sensing_range=10.0)
+        for _ in range(80):
+            bench.step()
+        claims = controller.claim
+        distinct[rule] = bool(np.all(claims >= 0) and len(np.unique(claims)) == count)
+    assert distinct == {"claims": True, "nearest": False}
 
 
 def test_a_fleeing_target_runs_through_the_largest_gap_and_leaves_its_path():
