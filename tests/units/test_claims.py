@@ -72,17 +72,17 @@ def test_an_undisputed_claim_is_kept_even_where_another_slot_is_nearer():
 
 
 def test_the_farther_claimant_moves_whichever_its_id():
-    """Robot 0 is the farther of two claimants of slot 0: it moves to slot 1, robot 1 keeps
-    slot 0 (the tie rule plays no part: 2 m against 1 m)."""
-    slots = [[0, 0], [3, 0]]
-    positions = [[0, -2], [0, -1]]
-    claims, _ = _claim(positions, [0, 1], [0, 0], slots, (0, 1, slots[0], -1), (1, 0, slots[0], -1))
-    assert claims.tolist() == [1, 0]
+    """Robot 0 is the farther of two claimants of slot 1 at (3, 1): it moves to slot 0,
+    robot 1 keeps slot 1 (the tie rule plays no part: 2 m against 1 m)."""
+    slots = [[6, 1], [3, 1]]
+    positions = [[3, -1], [3, 0]]
+    claims, _ = _claim(positions, [0, 1], [1, 1], slots, (0, 1, slots[1], -1), (1, 0, slots[1], -1))
+    assert claims.tolist() == [0, 1]
 
 
 def test_a_tie_in_distance_leaves_the_slot_to_the_smaller_id():
-    slots = [[0, 0], [3, 0]]
-    for positions in ([[-1, 0], [1, 0]], [[1, 0], [-1, 0]]):
+    slots = [[2, 1], [5, 1]]
+    for positions in ([[1, 1], [3, 1]], [[3, 1], [1, 1]]):
         claims, _ = _claim(
             positions, [0, 1], [0, 0], slots, (0, 1, slots[0], -1), (1, 0, slots[0], -1)
         )
@@ -158,22 +158,20 @@ def test_the_search_widens_to_four_times_the_candidates_then_disputes():
     slots = _line(0.0) + _line(100.0)  # slots 0-4 for robot 0, 5-9 for robot 1
     positions = np.array([[0, 0.0], [100, 0.0], [50, 50.0]])
     claimant = 2  # claims from 50 m and more: never nearer than robots 0 or 1
+    unclaimed = [UNCLAIMED, UNCLAIMED]
     # nearest claimed, second free: the wider search finds it
-    claims, _ = _claim(
-        positions,
-        [0, 1],
-        [UNCLAIMED, UNCLAIMED],
-        slots,
-        (0, claimant, slots[0], -1),
-        (1, claimant, slots[5], -1),
-        candidates=1,
-    )
+    edges = [(0, claimant, slots[0], -1), (1, claimant, slots[5], -1)]
+    claims, _ = _claim(positions, [0, 1], unclaimed, slots, *edges, candidates=1)
     assert claims.tolist() == [1, 6]
+    # each robot's own first free slot: the second for robot 0, the third for robot 1
+    edges.append((1, claimant, slots[6], -1))
+    claims, _ = _claim(positions, [0, 1], unclaimed, slots, *edges, candidates=1)
+    assert claims.tolist() == [1, 7]
     # the four nearest claimed, the fifth free: beyond the search, so the robot disputes its
     # nearest claimed (from farther) rather than travel to the fifth
     edges = [(0, claimant, slots[i], -1) for i in range(4)]
     edges += [(1, claimant, slots[i], -1) for i in range(5, 9)]
-    claims, _ = _claim(positions, [0, 1], [UNCLAIMED, UNCLAIMED], slots, *edges, candidates=1)
+    claims, _ = _claim(positions, [0, 1], unclaimed, slots, *edges, candidates=1)
     assert claims.tolist() == [0, 5]
 
 
@@ -251,10 +249,13 @@ def test_robots_whose_claim_or_pattern_just_changed_do_not_swap():
 def test_a_neighbour_claiming_nothing_profitable_gets_no_offer():
     # each robot stands on the slot it claims: trading would only cost
     slots = np.array([[3.0, 1.0], [4.0, 1.0]])
-    positions = np.array([[3.0, 1.0], [4.0, 1.0]])
-    _, proposals = _claim(
-        positions, [0, 1], [0, 1], slots, (0, 1, slots[1], -1), (1, 0, slots[0], -1)
-    )
+    edges = ((0, 1, slots[1], -1), (1, 0, slots[0], -1))
+    _, proposals = _claim(slots, [0, 1], [0, 1], slots, *edges)
+    assert proposals.tolist() == [-1, -1]
+    # robot 1 half a metre off its slot: trading would cost robot 0 1 m^2 and robot 1
+    # 3.25 m^2 of squared distance, against 0.25 m^2 now
+    positions = np.array([[3.0, 1.0], [4.0, 1.5]])
+    _, proposals = _claim(positions, [0, 1], [0, 1], slots, *edges)
     assert proposals.tolist() == [-1, -1]
 
 

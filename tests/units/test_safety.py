@@ -127,6 +127,30 @@ def test_a_command_into_an_obstacle_is_turned_along_its_surface_by_the_gap():
     assert _route([-0.5, 0.2], 1.0, route_distance=2.0) == pytest.approx([-0.25, 0.45])
 
 
+def test_routing_is_the_same_in_a_turned_frame():
+    """The first case above with the obstacle on another side: normal n = (0.6, 0.8),
+    tangent t = (-0.8, 0.6), command -n + 0.5 t at a gap of 0.25 m gives -0.25 n + 1.25 t."""
+    normal, tangent = np.array([0.6, 0.8]), np.array([-0.8, 0.6])
+    routed = route_around(
+        np.array([-normal + 0.5 * tangent]),
+        normal[None, None],
+        np.array([[0.25]]),
+        STILL,
+        np.array([[True]]),
+        1.0,
+    )
+    assert routed[0] == pytest.approx(-0.25 * normal + 1.25 * tangent)
+    tilted = keep_in_cone(
+        np.array([0.2 * normal + 1.0 * tangent]),
+        normal[None, None],
+        np.array([[0.3]]),
+        np.array([[True]]),
+        CAP,
+        0.1,
+    )
+    assert tilted[0] == pytest.approx(0.2 * normal + 0.2 * np.sqrt(3.0) * tangent)
+
+
 def test_commands_away_from_or_far_from_an_obstacle_pass_unchanged():
     assert _route([0.5, 0.5], 0.0) == [0.5, 0.5]  # moving away
     assert _route([-1.0, 0.5], 1.5) == [-1.0, 0.5]  # beyond the route distance
@@ -171,7 +195,7 @@ def test_a_demanding_barrier_tilts_the_command_into_the_cone():
 
 
 def test_a_barrier_that_does_not_demand_moving_away_leaves_the_command():
-    assert _cone([0.2, 1.0], 0.0) == [0.2, 1.0]
+    assert _cone([0.1, 1.0], 0.0) == [0.1, 1.0]
     assert _cone([0.2, 1.0], -0.3) == [0.2, 1.0]
     assert _cone([0.2, 1.0], 0.3, active=False) == [0.2, 1.0]
 
@@ -192,6 +216,9 @@ def test_forward_limits_along_the_heading():
     # at 60 degrees to the heading the bound doubles
     oblique = (0.5, np.sqrt(0.75))
     assert _limits([(oblique, 0.2)]) == pytest.approx([0.4, CAP])
+    # a bound beyond the cap: the cap, on either side
+    assert _limits([((1, 0), 1.0)]) == pytest.approx([CAP, CAP])
+    assert _limits([((-1, 0), 1.0)]) == pytest.approx([-CAP, -CAP])
     # no constraint: the full range
     assert _limits([]) == [-CAP, CAP]
 
