@@ -1,0 +1,191 @@
+"""The swarm controller (``lower/controller.py``) without MuJoCo: static robots, ideal
+sensors and a lossless radio, each robot seeing only what its sensors and messages give."""
+
+import dataclasses
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
+from ehgrn.upper.genome import preset
+from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
+from ehgrn.upper.pattern import generate_patterns
+
+from ..realism_helpers import Bench
+
+SETTINGS = ControllerSettings(
+    max_speed=0.8,
+    neighbourhood_radius=0.4,
+    control_period=0.05,
+    axle_length=0.053,
+    wheel_radius=0.0205,
+)
+
+
+class ObstacleBench(Bench):
+    """``Bench`` with static obstacles (centres (O, 2), radii (O,)), sensed by their surface."""
+
+    def __init__(self, controller, positions, targets, obstacles, radii, **options):
+        super().__init__(controller, positions, targets, **options)
+        self.obstacles, self.radii = np.asarray(obstacles, float), np.asarray(radii, float)
+
+    def sense(self) -> Sensing:
+        plain = super().sense()
+        estimate = self.sensors.own_pose(self.positions, self.headings)
+        obstacles = self.sensors.detect(
+            cKDTree(self.positions),
+            self.positions,
+            self.headings,
+            estimate,
+            self.obstacles,
+            self.sensors.sensing_range + self.radii,
+            self.active,
+        )
+        sensing = dataclasses.replace(plain, obstacles=obstacles, obstacle_radii=self.radii)
+        self.sensings[-1] = sensing
+        return sensing
+
+
+def _ring(count, radius=1.5, centre=(0.0, 0.0)):
+    angles = np.linspace(0, 2 * np.pi, count, endpoint=False)
+    return np.column_stack([radius * np.cos(angles), radius * np.sin(angles)]) + centre
+
+
+def _run(bench, rounds):
+    for _ in range(rounds):
+        bench.step()
+
+
+def test_the_leader_generates_the_pattern_of_what_it_sensed():
+    """Six robots round a target with an obstacle 0.9 m from it. Once the leader (robot 0)
+    knows the count, its pattern is the upper layer's on the target and obstacle it sensed,
+    with the slots r_n apart and the scene's requirement; off, the obstacle is left out."""
+    target, obstacle = np.array([[0.0, 0.0]]), np.array([[0.9, 0.0]])
+    requirement = PatternRequirement(d_min=1.5, d_max=3.0, d_obs_min=2.0)
+    slots = {}
+    for upper in (True, False):
+        settings = dataclasses.replace(SETTINGS, obstacles_in_upper_layer=upper)
+        controller = SwarmController(
+            6, preset("paper"), settings, requirement, target_count=1, obstacle_count=1
+        )
+        bench = ObstacleBench(controller, _ring(6), target, obstacle, [0.2])
+        _run(bench, 15)
+        assert controller.pattern_of[0] >= 0
+        options = dataclasses.replace(UpperLayerOptions(), slot_spacing=0.4)
+        expected = generate_patterns(
+            target,
+            obstacle if upper else np.zeros((0, 2)),
+            preset("paper"),
+            6,
+            options,
+            requirement,
+        )
+        slots[upper] = controller.patterns[controller.pattern_of[0]].slots
+        assert np.allclose(slots[upper], expected.slots)
+    assert slots[True].shape != slots[False].shape or not np.allclose(slots[True], slots[False])
+
+
+def test_regenerating_from_the_same_inputs_reuses_the_pattern_and_new_inputs_get_a_new_id():
+    controller = SwarmController(6, preset("paper"), SETTINGS)
+    bench = Bench(controller, _ring(6), np.array([[0.0, 0.0]]))
+    _run(bench, 31)  # upper-layer updates at rounds 0, 10, 20 and 30
+    assert controller.regenerations == 4
+    assert controller.generations == 1
+    seen = {int(controller.pattern_of[0])}
+    for shift in (0.2, 0.4):
+        bench.targets = np.array([[shift, 0.0]])
+        _run(bench, 10)
+        seen.add(int(controller.pattern_of[0]))
+    assert controller.generations == 3
+    assert len(seen) == 3  # three versions, three ids
+
+
+def test_the_outbox_carries_each_robots_claimed_slot_and_its_distance():
+    """Six robots hold the pattern; a seventh, out of radio range, holds none."""
+    positions = np.vstack([_ring(6), [[60.0, 60.0]]])
+    controller = SwarmController(
+        7, preset("paper"), dataclasses.replace(SETTINGS, slot_rule="claims")
+    )
+    bench = Bench(controller, positions, np.array([[0.0, 0.0]]))
+    _run(bench, 40)
+    outbox = controller.outbox()
+    held = controller.pattern_of[:6]
+    assert np.all(held == held[0]) and controller.pattern_of[6] < 0
+    slots = controller.patterns[int(held[0])].slots
+    claims = controller.claim[:6]
+    assert sorted(claims.tolist()) == list(range(6))  # the last slot is claimed too
+    assert np.allclose(outbox["claim"][:6], slots[claims])
+    assert np.allclose(
+        outbox["claim_distance"][:6], np.linalg.norm(positions[:6] - slots[claims], axis=1)
+    )
+    assert np.all(np.isnan(outbox["claim"][6])) and outbox["claim_distance"][6] == np.inf
+
+
+def test_a_new_version_carries_the_claim_to_the_slot_nearest_the_old_one():
+    """The leader regenerates after the target moved; before the new version reaches the
+    others, the leader's claim sits on the new copy's slot nearest the one it claimed (here
+    forced to the slot farthest from it), and the others keep theirs."""
+    controller = SwarmController(
+        6, preset("paper"), dataclasses.replace(SETTINGS, slot_rule="claims")
+    )
+    bench = Bench(controller, _ring(6), np.array([[0.0, 0.0]]))
+    _run(bench, 40)
+    old_pattern = int(controller.pattern_of[0])
+    old_slots = controller.patterns[old_pattern].slots
+    farthest = int(np.argmax(np.linalg.norm(old_slots - bench.positions[0], axis=1)))
+    controller.claim[0] = farthest
+    others = controller.claim[1:].copy()
+    bench.targets = np.array([[0.3, 0.0]])
+    sensing = bench.sense()
+    controller.update_patterns(sensing)
+    new_pattern = int(controller.pattern_of[0])
+    assert new_pattern != old_pattern and np.all(controller.pattern_of[1:] == old_pattern)
+    new_slots = controller.patterns[new_pattern].slots
+    expected = int(np.argmin(np.linalg.norm(new_slots - old_slots[farthest], axis=1)))
+    assert controller.claim[0] == expected
+    assert controller.claim_distance[0] == np.linalg.norm(bench.positions[0] - new_slots[expected])
+    assert np.array_equal(controller.claim[1:], others)
+    # both versions enclose the same target: observers see it once, in its newest version
+    held = controller.held_patterns()
+    assert len(held) == 1 and held[0] is controller.patterns[new_pattern].patterns[0]
+
+
+def test_far_apart_targets_are_each_one_held_pattern():
+    """Two groups 20 m apart (out of radio range), each with its leader and its target."""
+    targets = np.array([[0.0, 0.0], [20.0, 0.0]])
+    positions = np.vstack([_ring(6), _ring(6, centre=(20.0, 0.0))])
+    controller = SwarmController(12, preset("paper"), SETTINGS, target_count=2)
+    bench = Bench(controller, positions, targets)
+    _run(bench, 30)
+    held = controller.held_patterns()
+    assert len(held) == 2
+    centres = sorted(float(np.mean(p.slots[:, 0])) for p in held)
+    assert abs(centres[0]) < 1.0 and abs(centres[1] - 20.0) < 1.0
+
+
+def test_a_target_out_of_sight_for_longer_than_the_message_memory_leaves_the_pattern():
+    """Two targets; the second moves out of everyone's sight. Its last sighting stays in the
+    pattern for the message memory (1 s), and is gone from the pattern made after it."""
+    targets = np.array([[0.0, 0.0], [0.6, 0.0]])
+    controller = SwarmController(6, preset("paper"), SETTINGS, target_count=2)
+    bench = Bench(controller, _ring(6), targets)
+    _run(bench, 30)
+    leader = 0
+    assert controller.pattern_targets[int(controller.pattern_of[leader])] == [(0, 1)]
+    bench.targets = np.array([[0.0, 0.0], [80.0, 80.0]])
+    _run(bench, 10)  # 0.5 s: still remembered
+    assert controller.pattern_targets[int(controller.pattern_of[leader])] == [(0, 1)]
+    _run(bench, 20)  # 1.5 s: forgotten
+    assert controller.pattern_targets[int(controller.pattern_of[leader])] == [(0,)]
+
+
+def test_obstacle_sightings_travel_by_message():
+    """Robot 5 is beyond sensing range of the obstacle but hears robot 0, which sees it."""
+    positions = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [4.0, 0.0], [6.0, 0.0]])
+    obstacle = np.array([[-3.0, 0.0]])
+    controller = SwarmController(6, preset("paper"), SETTINGS, obstacle_count=1)
+    bench = ObstacleBench(controller, positions, np.array([[0.0, 2.0]]), obstacle, [0.2])
+    _run(bench, 3)
+    assert not np.any(np.hypot(*(obstacle - positions[5]).T) - 0.2 <= 4.0)
+    assert np.isfinite(controller.obstacle_stamps[5, 0])
+    assert np.allclose(controller.obstacle_estimates[5, 0], obstacle[0])
