@@ -4,6 +4,7 @@ sensors and a lossless radio, each robot seeing only what its sensors and messag
 import dataclasses
 
 import numpy as np
+import pytest
 from scipy.spatial import cKDTree
 
 from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
@@ -83,6 +84,12 @@ def test_the_leader_generates_the_pattern_of_what_it_sensed():
         slots[upper] = controller.patterns[controller.pattern_of[0]].slots
         assert np.allclose(slots[upper], expected.slots)
     assert slots[True].shape != slots[False].shape or not np.allclose(slots[True], slots[False])
+    # an obstacle nobody has seen is no part of the pattern
+    controller = SwarmController(
+        6, preset("paper"), SETTINGS, requirement, target_count=1, obstacle_count=1
+    )
+    _run(ObstacleBench(controller, _ring(6), target, [[50.0, 50.0]], [0.2]), 15)
+    assert np.allclose(controller.patterns[controller.pattern_of[0]].slots, slots[False])
 
 
 def test_regenerating_from_the_same_inputs_reuses_the_pattern_and_new_inputs_get_a_new_id():
@@ -94,10 +101,19 @@ def test_regenerating_from_the_same_inputs_reuses_the_pattern_and_new_inputs_get
     seen = {int(controller.pattern_of[0])}
     for shift in (0.2, 0.4):
         bench.targets = np.array([[shift, 0.0]])
-        _run(bench, 10)
+        _run(bench, 20)  # two updates: the second finds the pattern of the first
         seen.add(int(controller.pattern_of[0]))
     assert controller.generations == 3
     assert len(seen) == 3  # three versions, three ids
+    # only the versions some robot still holds are kept
+    held = set(controller.pattern_of.tolist())
+    assert set(controller.patterns) == set(controller.pattern_targets) == held
+    assert set(controller.pattern_leader) == held and set(controller._slot_indices) <= held
+
+
+def test_an_unknown_slot_rule_is_refused_by_name():
+    with pytest.raises(ValueError, match="slot_rule must be one of .*'closest'"):
+        SwarmController(2, preset("paper"), dataclasses.replace(SETTINGS, slot_rule="closest"))
 
 
 def test_the_outbox_carries_each_robots_claimed_slot_and_its_distance():
