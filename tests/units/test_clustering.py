@@ -1,0 +1,53 @@
+"""How many patterns (``upper/clustering.py``): band pieces and the k-means rule."""
+
+import numpy as np
+
+from ehgrn.upper.clustering import band_components, cluster_candidates
+from ehgrn.upper.proteins import Grid
+
+
+def test_band_pieces_are_eight_connected():
+    grid = Grid(0.0, 0.0, 1.0, 5, 3)
+    mask = np.zeros(grid.shape, dtype=bool)
+    mask[0, 0] = mask[1, 1] = True  # diagonal neighbours: one piece
+    mask[0, 4] = mask[2, 4] = True  # a cell apart: two pieces
+    labels = band_components(mask.ravel(), grid).tolist()
+    # in mask order: (0, 0), (0, 4), (1, 1), (2, 4)
+    assert labels[0] == labels[2]
+    assert len({labels[0], labels[1], labels[3]}) == 3
+
+
+def _segment(start, stop, count=40):
+    return np.column_stack([np.linspace(start, stop, count), np.zeros(count)])
+
+
+def test_no_candidates_give_no_labels_and_one_piece_is_one_cluster():
+    assert cluster_candidates(np.zeros((0, 2)), np.zeros(0, int), 3, 0.3, 100).shape == (0,)
+    points = _segment(0.0, 4.0)
+    labels = cluster_candidates(points, np.zeros(40, int), 3, 0.3, 100)
+    assert labels.tolist() == [0] * 40
+
+
+def test_far_pieces_are_two_patterns_near_ones_share_one():
+    """Two 1 m pieces: 11 m apart their joint cost is ~120 times theirs (two patterns); 0.2 m
+    apart ~5 times, within 1 / 0.1 (one pattern) but not within 1 / 0.3."""
+    components = np.repeat([0, 1], 40)
+    far = np.vstack([_segment(0.0, 1.0), _segment(12.0, 13.0)])
+    labels = cluster_candidates(far, components, 3, 0.3, 100)
+    assert len(set(labels[:40])) == len(set(labels[40:])) == 1 and labels[0] != labels[-1]
+    near = np.vstack([_segment(0.0, 1.0), _segment(1.2, 2.2)])
+    assert set(cluster_candidates(near, components, 3, 0.1, 100).tolist()) == {0}
+    assert len(set(cluster_candidates(near, components, 3, 0.3, 100).tolist())) == 2
+    # at most one cluster allowed and it fails the rule: the pieces themselves
+    assert cluster_candidates(far, components, 1, 0.3, 100).tolist() == components.tolist()
+
+
+def test_a_subsample_labels_every_point_by_its_piece_or_the_nearest_centre():
+    """81 points, at most 41 sampled: every other one. Piece 2 is the single point 41, which
+    the sample skips, 0.2 m past the end of piece 1."""
+    first, second = _segment(0.0, 1.0), _segment(12.0, 13.0)
+    points = np.vstack([first, second[:1], [[13.2, 0.0]], second[1:]])
+    components = np.array([0] * 40 + [1, 2] + [1] * 39)
+    labels = cluster_candidates(points, components, 3, 0.3, 41)
+    assert labels[41] == labels[40] != labels[0]
+    assert len(set(labels[:40])) == 1 and len(set(labels[components == 1])) == 1
