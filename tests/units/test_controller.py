@@ -205,3 +205,96 @@ def test_obstacle_sightings_travel_by_message():
     assert not np.any(np.hypot(*(obstacle - positions[5]).T) - 0.2 <= 4.0)
     assert np.isfinite(controller.obstacle_stamps[5, 0])
     assert np.allclose(controller.obstacle_estimates[5, 0], obstacle[0])
+
+
+def test_tables_grow_when_the_world_holds_more_targets_and_obstacles_than_expected():
+    """Built for one target and no obstacle; the world has two targets and an obstacle."""
+    controller = SwarmController(4, preset("paper"), SETTINGS, target_count=1, obstacle_count=0)
+    positions = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [30.0, 0.0]])
+    targets = np.array([[0.0, 1.0], [2.0, 1.0]])
+    bench = ObstacleBench(controller, positions, targets, [[1.0, -1.0]], [0.2], comm_range=0.5)
+    bench.step()
+    assert controller.target_stamps.shape == (4, 2)
+    assert controller.target_estimates.shape == (4, 2, 2)
+    assert controller.obstacle_stamps.shape == (4, 1)
+    assert controller.obstacle_estimates.shape == (4, 1, 2)
+    # robots 0-2 saw both targets and the obstacle now; robot 3 saw nothing, heard nothing
+    assert np.all(controller.target_stamps[:3] == 0.0)
+    assert np.allclose(controller.target_estimates[2], targets)
+    assert np.all(controller.obstacle_stamps[:3] == 0.0)
+    assert np.allclose(controller.obstacle_estimates[1, 0], [1.0, -1.0])
+    assert np.all(controller.target_stamps[3] == -np.inf)
+    assert controller.obstacle_stamps[3, 0] == -np.inf
+
+
+def test_only_working_robots_that_see_a_target_organise():
+    positions = np.array([[0.0, 1.0], [0.0, -1.0], [9.0, 0.0]])
+    controller = SwarmController(3, preset("paper"), SETTINGS)
+    bench = Bench(controller, positions, np.array([[0.0, 0.0]]))
+    bench.active[1] = False
+    bench.step()
+    assert controller.organising.tolist() == [True, False, False]
+
+
+def test_a_stopped_robot_is_forgotten_and_forgets():
+    controller = SwarmController(4, preset("paper"), SETTINGS)
+    bench = Bench(controller, _ring(4), np.array([[0.0, 0.0]]))
+    _run(bench, 3)
+    assert 2 in controller.memory.receivers and 2 in controller.memory.senders
+    bench.active[2] = False
+    _run(bench, 1)
+    memory = controller.memory
+    assert 2 not in memory.receivers and 2 not in memory.senders
+    edges = set(zip(memory.receivers.tolist(), memory.senders.tolist(), strict=True))
+    assert edges == {(a, b) for a in (0, 1, 3) for b in (0, 1, 3) if a != b}
+
+
+def test_the_robot_count_is_used_once_it_held_still_for_the_settle_rounds():
+    """Each round, a robot's subtree count either equals the last round's (it holds still)
+    or not; its count estimate is set on the round its run of still rounds reaches
+    ``count_settle_rounds``, and not before."""
+    for settle in (1, 4):
+        settings = dataclasses.replace(SETTINGS, count_settle_rounds=settle)
+        positions = np.column_stack([np.arange(5) * 4.5, np.zeros(5)])  # a chain: counts climb
+        controller = SwarmController(5, preset("paper"), settings)
+        bench = Bench(controller, positions, np.array([[-3.0, 0.0]]))
+        previous, still, settled_at = 1.0, 0, None
+        for round_ in range(30):
+            bench.step()
+            count = controller.subtree[0]
+            still = still + 1 if count == previous else 0
+            previous = count
+            if settled_at is None and still >= settle:
+                settled_at = round_
+            assert (controller.robot_count_estimate[0] > 0) == (settled_at is not None)
+        assert controller.robot_count_estimate[0] == 5
+
+
+def test_wheels_stay_within_the_margin_below_the_cap_and_stop_for_stopped_robots():
+    """A slow robot profile (0.05 m/s) far from its slots: every command saturates, so some
+    rim runs at exactly (1 - speed_margin) * max_speed and none faster."""
+    settings = dataclasses.replace(SETTINGS, max_speed=0.05, speed_margin=0.1)
+    controller = SwarmController(6, preset("paper"), settings)
+    bench = Bench(controller, _ring(6, 0.5), np.array([[0.0, 0.0]]))
+    bench.headings = np.linspace(0.0, 3.0, 6)
+    _run(bench, 15)
+    bench.active[3] = False
+    left, right = controller.control_step(bench.sense())
+    rims = np.maximum(np.abs(left), np.abs(right)) * SETTINGS.wheel_radius
+    assert rims[3] == 0.0 and left[3] == right[3] == 0.0
+    working = np.delete(rims, 3)
+    assert np.all(working <= 0.045 + 1e-12)
+    assert working.max() == pytest.approx(0.045)
+
+
+def test_a_robot_on_its_slot_does_not_spin():
+    controller = SwarmController(6, preset("paper"), SETTINGS)
+    bench = Bench(controller, _ring(6), np.array([[0.0, 0.0]]))
+    bench.headings = np.full(6, 2.0)
+    _run(bench, 15)
+    bench.positions[0] = controller.steering_to[0]
+    sensing = bench.sense()
+    left, right = controller.control_step(sensing)
+    assert np.allclose(controller.steering_to[0], bench.positions[0])
+    assert left[0] == right[0]
+    assert not np.allclose(left[1:], right[1:])  # the others, off their slots, turn
