@@ -61,3 +61,53 @@ def test_sightings_merge_from_a_plain_inbox_keeping_the_freshest():
     merge_sightings(stamps, positions, inbox, "stamp", "where")
     assert stamps[0].tolist() == [2.0, 0.5]
     assert positions[0].tolist() == [[1.0, 1.0], [2.0, 2.0]]
+
+
+def test_an_empty_inbox_has_no_edge_and_no_field():
+    inbox = Inbox.empty()
+    assert len(inbox) == 0 and inbox.fields == {}
+    assert inbox.receivers.shape == inbox.senders.shape == (0,)
+    assert np.arange(3)[inbox.receivers].shape == (0,)  # usable as an index
+
+
+def test_memory_keeps_an_entry_for_exactly_its_memory_and_no_longer():
+    memory = NeighbourMemory(2, 1.0, ("claim",))
+    memory.update(Inbox.empty(), 2.0)  # nothing heard yet, whatever the time
+    assert len(memory) == 0
+    heard = Inbox(np.array([1]), np.array([0]), {"claim": np.array([7])})
+    memory.update(heard, 0.0)
+    memory.update(Inbox.empty(), 1.0)
+    assert len(memory) == 1  # heard 1 s ago: still remembered
+    memory.update(Inbox.empty(), 1.05)
+    assert len(memory) == 0
+
+
+def test_a_newer_message_from_the_same_sender_replaces_the_older():
+    memory = NeighbourMemory(3, 1.0, ("claim",))
+    memory.update(Inbox(np.array([1, 2]), np.array([0, 0]), {"claim": np.array([1, 2])}), 0.0)
+    memory.update(Inbox(np.array([1]), np.array([0]), {"claim": np.array([5])}), 0.05)
+    heard = dict(zip(memory.senders.tolist(), memory.values["claim"].tolist(), strict=True))
+    assert heard == {1: 5, 2: 2} and sorted(memory.heard.tolist()) == [0.0, 0.05]
+
+
+def test_sightings_merge_per_receiver_and_item_and_a_tie_keeps_ones_own():
+    """Robots 0 and 1 both hear robots 2 and 3 about two targets."""
+    stamps = np.array([[1.0, 0.0], [0.0, 3.0], [2.0, 1.0], [0.5, 2.0]])
+    positions = np.zeros((4, 2, 2))
+    positions[0, 0] = positions[1, 1] = [9.0, 9.0]
+    told = np.arange(16, dtype=float).reshape(4, 2, 2)
+    senders, receivers = np.array([2, 3, 2, 3]), np.array([0, 0, 1, 1])
+    inbox = Inbox(senders, receivers, {"stamp": stamps[senders], "where": told[senders]})
+    merge_sightings(stamps, positions, inbox, "stamp", "where")
+    # robot 0: target 0 from robot 2 (2.0 > 1.0), target 1 from robot 3 (2.0)
+    assert stamps[0].tolist() == [2.0, 2.0]
+    assert positions[0].tolist() == [told[2, 0].tolist(), told[3, 1].tolist()]
+    # robot 1: target 0 from robot 2; target 1 its own (3.0 beats everything it heard)
+    assert stamps[1].tolist() == [2.0, 3.0]
+    assert positions[1].tolist() == [told[2, 0].tolist(), [9.0, 9.0]]
+    # a sighting as old as one's own is no news: one's own estimate stays
+    own = np.array([[2.0], [2.0]])
+    where = np.array([[[1.0, 1.0]], [[5.0, 5.0]]])
+    tie = Inbox(np.array([1]), np.array([0]), {"stamp": own[[1]], "where": where[[1]]})
+    merge_sightings(own, where, tie, "stamp", "where")
+    assert where[0, 0].tolist() == [1.0, 1.0]
