@@ -2,7 +2,14 @@
 
 import numpy as np
 
-from ehgrn.lower.messages import Detections, Inbox, NeighbourMemory, merge_sightings
+from ehgrn.lower.messages import (
+    NOBODY,
+    Detections,
+    Election,
+    Inbox,
+    NeighbourMemory,
+    merge_sightings,
+)
 
 
 def test_no_detections_is_empty_but_knows_how_many_items_exist():
@@ -111,3 +118,34 @@ def test_sightings_merge_per_receiver_and_item_and_a_tie_keeps_ones_own():
     tie = Inbox(np.array([1]), np.array([0]), {"stamp": own[[1]], "where": where[[1]]})
     merge_sightings(own, where, tie, "stamp", "where")
     assert where[0, 0].tolist() == [1.0, 1.0]
+
+
+def _heartbeat(receiver, sender, leader, stamp, hop):
+    return Inbox(
+        np.array([sender]),
+        np.array([receiver]),
+        {"leader": np.array([leader]), "leader_stamp": np.array([stamp]), "hop": np.array([hop])},
+    )
+
+
+def test_a_heard_leader_is_followed_one_hop_further_for_exactly_the_memory():
+    """Robot 1 hears robot 0 name leader 5, heartbeat at t = 0, 2 hops from it."""
+    for now, follows in ((1.0, True), (1.05, False)):
+        election = Election.start(3)
+        organising = np.zeros(3, dtype=bool)
+        election.step(_heartbeat(1, 0, 5, 0.0, 2), organising, np.ones(3, bool), now, 1.0)
+        if follows:
+            assert election.leader[1] == 5 and election.hop[1] == 3
+            assert election.parent[1] == 0 and election.stamp[1] == 0.0
+        else:
+            assert election.leader[1] == NOBODY and election.stamp[1] == -np.inf
+        assert election.leader[[0, 2]].tolist() == [NOBODY, NOBODY]
+
+
+def test_only_organisers_lead_and_an_echo_of_ones_own_leadership_is_ignored():
+    election = Election.start(3)
+    organising = np.array([False, False, True])
+    # robot 0 hears itself named leader (an echo from before it stopped organising)
+    election.step(_heartbeat(0, 1, 0, 0.9, 1), organising, np.ones(3, bool), 1.0, 1.0)
+    assert election.leader.tolist() == [NOBODY, NOBODY, 2]
+    assert election.stamp[2] == 1.0 and election.hop[2] == 0
