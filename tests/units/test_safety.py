@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
+from ehgrn.lower.messages import Detections
 from ehgrn.lower.safety import (
     ObstacleVelocityEstimator,
+    SafetyLayer,
     SafetyOptions,
     barrier_constraints,
     filter_velocity,
@@ -247,3 +249,76 @@ def test_an_obstacle_faster_than_the_cap_is_fled_at_full_speed():
     safe = filter_velocity(desired, normals, bounds, np.ones((2, 1), bool), CAP)
     assert safe[0] == pytest.approx(CAP * normal)
     assert safe[1] == pytest.approx([0.3, 0.2])
+
+
+def _detections(observers, positions):
+    observers = np.asarray(observers)
+    return Detections(
+        observers, np.zeros(len(observers), dtype=np.int64), np.asarray(positions, float), 1
+    )
+
+
+def test_the_layer_filters_only_the_robots_near_an_obstacle_they_sense():
+    """Scene moved to (10, 10). Obstacle (radius 0.2 m) at O = (10.5, 10). Gaps to its
+    surface less the 0.037 m body: robot 0, 0.5 m behind it, 0.263 m (it drives at it);
+    robot 1, above it, 1.05 m (within the route distance 1 m plus the 0.08 m margin);
+    robot 3, below it, 1.3 m (beyond); robot 2 senses nothing."""
+    obstacle = np.array([10.5, 10.0])
+    positions = np.array([[10.0, 10.0], obstacle + [0, 1.287], [10.0, 13.0], obstacle - [0, 1.537]])
+    layer = SafetyLayer(4, 0.037)
+    command = np.tile([0.5, 0.0], (4, 1))
+    cap = 0.768
+    seen = _detections([0, 1, 3], [obstacle] * 3)
+    safe, (low, high) = layer.filter(
+        command, positions, np.zeros(4), seen, np.array([0.2]), cap, 0.05
+    )
+    # robot 0: barrier h = 0.263 - 0.08, bound -2 h = -0.366: it may close at 0.366 m/s at
+    # most, it is turned off its course, and its forward speed is capped there
+    assert safe[0, 0] <= 0.366 + 1e-9 and safe[0, 1] < -0.1
+    assert (low[0], high[0]) == pytest.approx((-cap, 0.366))
+    # robot 1 is guarded (its heading is across the normal: the limits are the cap's)
+    assert (low[1], high[1]) == pytest.approx((-cap, cap))
+    # robots 2 and 3 are left alone
+    assert safe[2].tolist() == safe[3].tolist() == [0.5, 0.0]
+    assert [low[2], high[2], low[3], high[3]] == [-np.inf, np.inf, -np.inf, np.inf]
+    # no obstacle in the world: nothing to do
+    assert layer.filter(
+        command, positions, np.zeros(4), _detections([], np.zeros((0, 2))), np.zeros(0), cap, 0.05
+    ) == (command, None)
+
+
+def test_a_lone_robot_near_an_obstacle_is_filtered():
+    layer = SafetyLayer(1, 0.037)
+    safe, limits = layer.filter(
+        np.array([[0.5, 0.0]]),
+        np.array([[10.0, 10.0]]),
+        np.zeros(1),
+        _detections([0], [[10.5, 10.0]]),
+        np.array([0.2]),
+        0.768,
+        0.05,
+    )
+    assert limits is not None and limits[1][0] == pytest.approx(0.366)
+    assert safe[0, 1] < -0.1
+
+
+def test_a_fast_obstacle_is_guarded_from_farther():
+    """An obstacle moving at 3 m/s along x: the reach grows to (3 + cap) / gamma = 1.884 m,
+    so a robot 1.5 m from its surface is guarded once the speed is known."""
+    layer = SafetyLayer(1, 0.037)
+    robot = np.array([[10.0, 10.0 + 0.2 + 0.037 + 1.5]])
+    limits = []
+    for step in range(2):
+        obstacle = [10.0 + 0.15 * step, 10.0]
+        _, limit = layer.filter(
+            np.array([[0.5, 0.0]]),
+            robot,
+            np.zeros(1),
+            _detections([0], [obstacle]),
+            np.array([0.2]),
+            0.768,
+            0.05,
+        )
+        limits.append(limit)
+    assert limits[0] is None  # first sighting: no speed yet, 1.5 m is beyond 1 m
+    assert limits[1] is not None
