@@ -9,6 +9,7 @@ from ehgrn.lower.messages import (
     Inbox,
     NeighbourMemory,
     merge_sightings,
+    subtree_counts,
 )
 
 
@@ -149,3 +150,26 @@ def test_only_organisers_lead_and_an_echo_of_ones_own_leadership_is_ignored():
     election.step(_heartbeat(0, 1, 0, 0.9, 1), organising, np.ones(3, bool), 1.0, 1.0)
     assert election.leader.tolist() == [NOBODY, NOBODY, 2]
     assert election.stamp[2] == 1.0 and election.hop[2] == 0
+
+
+def _reports(edges, now):
+    """Edges (receiver, sender, parent, leader, subtree) heard at ``now``."""
+    receivers, senders, parents, leaders, subtrees = (np.array(c) for c in zip(*edges, strict=True))
+    fields = {"parent": parents, "leader": leaders, "subtree": subtrees.astype(float)}
+    return Inbox(senders, receivers, fields)
+
+
+def test_a_subtree_counts_the_recent_reports_of_children_under_the_same_leader():
+    memory = NeighbourMemory(5, 1.0, ("parent", "leader", "subtree"))
+    memory.update(_reports([(0, 3, 0, 0, 1)], 0.5), 0.5)  # robot 3: heard 0.5 s before
+    memory.update(
+        _reports([(0, 1, 0, 0, 2), (1, 2, 1, 0, 1), (1, 4, 1, 7, 1)], 1.0), 1.0
+    )  # robot 4 names robot 1 its parent, but under another leader
+    leader = np.zeros(5, dtype=np.int64)
+    active = np.ones(5, dtype=bool)
+    counts = subtree_counts(memory, leader, active, 1.0, 0.25)
+    assert counts.tolist() == [3.0, 2.0, 1.0, 1.0, 1.0]
+    # a robot without a leader counts only itself; a stopped robot counts nothing
+    leader[1] = -1
+    active[2] = False
+    assert subtree_counts(memory, leader, active, 1.0, 0.25).tolist() == [3.0, 1.0, 0.0, 1.0, 1.0]
