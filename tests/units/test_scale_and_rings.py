@@ -99,6 +99,14 @@ def test_past_the_band_the_ring_opens_on_its_largest_clear_arc_at_the_outer_edge
     assert angles.max() == pytest.approx(360 - np.degrees(np.arccos(1 / 8)), abs=0.6)
 
 
+def test_the_outer_edge_of_the_band_is_d_max_past_the_targets_spread():
+    """Targets 0.5 m either side of the origin (spread 0.5): an obstacle 1 m from the centre
+    pushes the clearing radius past the band, whose outer edge is 4 + 0.5 m."""
+    targets = np.array([[-0.5, 0.0], [0.5, 0.0]])
+    ring = degenerate_ring(targets, np.array([[0.0, 1.0]]), REQUIREMENT, 801)
+    assert not ring.closed and _radii(ring) == pytest.approx(4.5, abs=1e-6)
+
+
 def test_with_no_clear_arc_the_full_ring_of_the_clearing_radius_is_used():
     around = 4.0 * np.column_stack(
         [np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) * np.pi / 4)]

@@ -8,9 +8,11 @@ from ehgrn.upper.options import UpperLayerOptions
 from ehgrn.upper.slots import (
     ARC_PER_CHORD,
     _capped_shares,
+    _in_band,
     capacity,
     curve_slots,
     min_spacing,
+    offset_ring,
     ring_slots,
     share_slots,
 )
@@ -78,6 +80,7 @@ def test_shares_respect_each_rings_capacity_and_the_innermost_takes_any_overflow
 
 def test_min_spacing_is_the_closest_pair_or_none():
     assert min_spacing(np.zeros((1, 2))) is None
+    assert min_spacing(np.array([[0.0, 0.0], [0.6, 0.8]])) == pytest.approx(1.0)
     slots = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 0.5]])
     assert min_spacing(slots) == pytest.approx(0.5)
 
@@ -100,3 +103,25 @@ def test_a_ring_too_short_for_its_robots_gets_further_rings_the_spacing_apart():
     )
     assert len(slots) == 30
     assert np.hypot(*rings[0].samples.T).max() < 2.0
+
+
+def test_an_offset_ring_moves_out_or_in_from_the_centre_whatever_the_curves_direction():
+    options = UpperLayerOptions()
+    centre = np.array([5.0, 3.0])
+    counter = circular_arc(centre, 1.0, 0.0, 2 * np.pi, SAMPLES)
+    clockwise = circular_arc(centre, 1.0, 0.0, -2 * np.pi, SAMPLES)
+    for curve in (counter, clockwise):
+        outward = offset_ring(curve, centre, 0.5, options)
+        inward = offset_ring(curve, centre, -0.5, options)
+        assert np.hypot(*(outward.samples - centre).T) == pytest.approx(1.5, abs=0.01)
+        assert np.hypot(*(inward.samples - centre).T) == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_curve_is_in_the_band_only_if_every_sample_is():
+    circle = _circle()  # radius 1 round the origin
+    anchor = np.array([[0.5, 0.0]])  # samples 0.5 to 1.5 m from it
+    assert _in_band(circle, anchor, (0.4, 1.6))
+    assert not _in_band(circle, anchor, (0.4, 1.2))
+    assert not _in_band(circle, anchor, (0.6, 1.6))
+    # the nearest of several anchors counts
+    assert _in_band(circle, np.array([[0.5, 0.0], [-0.5, 0.0]]), (0.4, 1.2))
