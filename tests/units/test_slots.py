@@ -125,3 +125,9 @@ def test_a_curve_is_in_the_band_only_if_every_sample_is():
     assert not _in_band(circle, anchor, (0.6, 1.6))
     # the nearest of several anchors counts
     assert _in_band(circle, np.array([[0.5, 0.0], [-0.5, 0.0]]), (0.4, 1.2))
+
+
+def test_only_a_full_turn_is_a_closed_ring():
+    assert _circle().closed and circular_arc(np.zeros(2), 1.0, 0.5, -2 * np.pi, SAMPLES).closed
+    for sweep in (5.5, 2 * np.pi - 1e-6, np.pi):
+        assert not circular_arc(np.zeros(2), 1.0, 0.0, sweep, SAMPLES).closed
