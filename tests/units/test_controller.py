@@ -298,3 +298,29 @@ def test_a_robot_on_its_slot_does_not_spin():
     assert np.allclose(controller.steering_to[0], bench.positions[0])
     assert left[0] == right[0]
     assert not np.allclose(left[1:], right[1:])  # the others, off their slots, turn
+
+
+def test_a_lone_robot_under_the_claims_rule_claims_a_slot_of_its_own_pattern():
+    """Nobody to hear: its claims round runs on an empty memory."""
+    settings = dataclasses.replace(SETTINGS, slot_rule="claims")
+    controller = SwarmController(1, preset("paper"), settings)
+    bench = Bench(controller, np.array([[2.0, 0.0]]), np.array([[0.0, 0.0]]))
+    _run(bench, 15)
+    assert len(controller.memory) == 0 and controller.pattern_of[0] >= 0
+    assert controller.claim[0] == 0
+    slots = controller.patterns[int(controller.pattern_of[0])].slots
+    assert np.allclose(controller.steering_to[0], slots[0])
+
+
+def test_robots_without_a_pattern_head_for_the_organisers_they_heard():
+    """Robots 0 and 1 see the target; robot 2 hears them; robot 3 hears only robot 2. No
+    pattern exists yet (the count has not settled)."""
+    positions = np.array([[0.0, 1.0], [0.0, -1.0], [4.0, 0.0], [8.5, 0.0]])
+    controller = SwarmController(4, preset("paper"), SETTINGS)
+    bench = Bench(controller, positions, np.array([[0.0, 0.0]]), sensing_range=2.0)
+    _run(bench, 2)
+    assert np.all(controller.pattern_of < 0)
+    assert controller.organising.tolist() == [True, True, False, False]
+    assert np.allclose(controller.steering_to[2], [0.0, 0.0])  # the organisers' mean
+    assert np.allclose(controller.steering_to[0], positions[1])  # each hears the other
+    assert np.all(np.isnan(controller.steering_to[3]))
