@@ -131,3 +131,9 @@ def test_only_a_full_turn_is_a_closed_ring():
     assert _circle().closed and circular_arc(np.zeros(2), 1.0, 0.5, -2 * np.pi, SAMPLES).closed
     for sweep in (5.5, 2 * np.pi - 1e-6, np.pi):
         assert not circular_arc(np.zeros(2), 1.0, 0.0, sweep, SAMPLES).closed
+
+
+def test_the_band_is_measured_from_the_anchors_where_they_are():
+    circle = _circle(centre=(5.0, 0.0))
+    assert _in_band(circle, np.array([[5.5, 0.0]]), (0.4, 1.6))
+    assert not _in_band(circle, np.array([[5.5, 0.0]]), (0.4, 1.2))
