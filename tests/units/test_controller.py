@@ -324,3 +324,17 @@ def test_robots_without_a_pattern_head_for_the_organisers_they_heard():
     assert np.allclose(controller.steering_to[2], [0.0, 0.0])  # the organisers' mean
     assert np.allclose(controller.steering_to[0], positions[1])  # each hears the other
     assert np.all(np.isnan(controller.steering_to[3]))
+
+
+def test_the_diffusion_term_counts_the_obstacles_within_r_n_by_their_surface():
+    """Robot at (2, 2), r_n = 0.4 m. Obstacle A (radius 0.2 m) 0.5 m east: its surface is
+    0.3 m away, a neighbour. Obstacle B (radius 0.3 m) 0.9 m south: 0.6 m, not one. D is the
+    unit vector away from A's centre, (-1, 0)."""
+    controller = SwarmController(1, preset("paper"), SETTINGS, obstacle_count=2)
+    obstacles = np.array([[2.5, 2.0], [2.0, 1.1]])
+    bench = ObstacleBench(
+        controller, np.array([[2.0, 2.0]]), np.array([[9.0, 9.0]]), obstacles, [0.2, 0.3]
+    )
+    sensing = bench.sense()
+    assert len(sensing.obstacles) == 2
+    assert controller._diffusion(sensing).tolist() == [[-1.0, 0.0]]
