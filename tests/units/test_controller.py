@@ -60,19 +60,22 @@ def _run(bench, rounds):
 def test_the_leader_generates_the_pattern_of_what_it_sensed():
     """Six robots round a target with an obstacle 0.9 m from it. Once the leader (robot 0)
     knows the count, its pattern is the upper layer's on the target and obstacle it sensed,
-    with the slots r_n apart and the scene's requirement; off, the obstacle is left out."""
+    with the slots r_n (0.5 m here) apart and the scene's requirement; off, the obstacle is
+    left out."""
     target, obstacle = np.array([[0.0, 0.0]]), np.array([[0.9, 0.0]])
     requirement = PatternRequirement(d_min=1.5, d_max=3.0, d_obs_min=2.0)
     slots = {}
     for upper in (True, False):
-        settings = dataclasses.replace(SETTINGS, obstacles_in_upper_layer=upper)
+        settings = dataclasses.replace(
+            SETTINGS, obstacles_in_upper_layer=upper, neighbourhood_radius=0.5
+        )
         controller = SwarmController(
             6, preset("paper"), settings, requirement, target_count=1, obstacle_count=1
         )
         bench = ObstacleBench(controller, _ring(6), target, obstacle, [0.2])
         _run(bench, 15)
         assert controller.pattern_of[0] >= 0
-        options = dataclasses.replace(UpperLayerOptions(), slot_spacing=0.4)
+        options = dataclasses.replace(UpperLayerOptions(), slot_spacing=0.5)  # r_n
         expected = generate_patterns(
             target,
             obstacle if upper else np.zeros((0, 2)),
@@ -85,8 +88,9 @@ def test_the_leader_generates_the_pattern_of_what_it_sensed():
         assert np.allclose(slots[upper], expected.slots)
     assert slots[True].shape != slots[False].shape or not np.allclose(slots[True], slots[False])
     # an obstacle nobody has seen is no part of the pattern
+    settings = dataclasses.replace(settings, obstacles_in_upper_layer=True)
     controller = SwarmController(
-        6, preset("paper"), SETTINGS, requirement, target_count=1, obstacle_count=1
+        6, preset("paper"), settings, requirement, target_count=1, obstacle_count=1
     )
     _run(ObstacleBench(controller, _ring(6), target, [[50.0, 50.0]], [0.2]), 15)
     assert np.allclose(controller.patterns[controller.pattern_of[0]].slots, slots[False])
