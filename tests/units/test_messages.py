@@ -88,6 +88,8 @@ def test_memory_keeps_an_entry_for_exactly_its_memory_and_no_longer():
     assert len(memory) == 1  # heard 1 s ago: still remembered
     memory.update(Inbox.empty(), 1.05)
     assert len(memory) == 0
+    memory.update(Inbox(np.array([0]), np.array([1]), {"claim": np.array([8])}), 1.1)
+    assert memory.values["claim"].tolist() == [8]  # it goes on after forgetting
 
 
 def test_a_newer_message_from_the_same_sender_replaces_the_older():
