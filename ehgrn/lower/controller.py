@@ -16,7 +16,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
-from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotIndex, claim_slots
+from ehgrn.lower.claims import (
+    UNCLAIMED,
+    NeighbourClaims,
+    SlotIndex,
+    claim_slots,
+    vouch_vacancies,
+)
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.lower.messages import (
@@ -24,13 +30,14 @@ from ehgrn.lower.messages import (
     Detections,
     Election,
     Inbox,
+    KnownSightings,
     NeighbourMemory,
     first_per_group,
     merge_sightings,
     run_starts,
     subtree_counts,
 )
-from ehgrn.lower.safety import SafetyLayer
+from ehgrn.lower.safety import SafetyLayer, SafetyOptions
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import ClusterCache, Pattern, PatternField, generate_patterns
@@ -70,13 +77,18 @@ class ControllerSettings:
     wheel_radius: float  # m
     obstacles_in_upper_layer: bool = True
     #: one of ``SLOT_RULES``
-    slot_rule: str = "assignment"
+    slot_rule: str = "claims"
     #: Wheel rims are commanded to at most (1 - margin) * max_speed: on the planar base the
     #: body was measured up to 2.5 % past its rims when it re-accelerates (docs/model.md).
     speed_margin: float = 0.04
     #: The obstacle safety layer under the GRN (``lower.safety``); off: the paper's lower layer.
     safety: bool = True
     body_radius: float = 0.037  # m, for the safety layer's barrier
+    #: m, std per axis of the sensed positions (the sensor's spec): widens the safety margin
+    sensing_noise: float = 0.0
+    #: m, the radio's nominal range: a robot takes a slot nobody claims without a neighbour
+    #: vouching for it only within this range less r_n (``lower/claims.py``)
+    comm_range: float = np.inf
     #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
     message_memory: float = 1.0
     #: rounds the convergecast count must hold still before a leader uses it (it swings
@@ -111,7 +123,15 @@ class SwarmController:
             upper_options or UpperLayerOptions(), slot_spacing=settings.neighbourhood_radius
         )
         self.lower_options = lower_options or LowerLayerOptions()
-        self.safety = SafetyLayer(robot_count, settings.body_radius) if settings.safety else None
+        self.safety = (
+            SafetyLayer(
+                robot_count,
+                settings.body_radius,
+                SafetyOptions.for_sensing_noise(settings.sensing_noise),
+            )
+            if settings.safety
+            else None
+        )
         self.target_count, self.obstacle_count = target_count, obstacle_count
         self.reset(np.random.default_rng(0))
 
@@ -127,6 +147,8 @@ class SwarmController:
         self.claim = np.full(count, UNCLAIMED, dtype=np.int64)
         self.claim_distance = np.full(count, np.inf)
         self.swap_with = np.full(count, NOBODY, dtype=np.int64)
+        self.vacancy = np.full((count, 2), np.nan)
+        self.vacancy_hops = np.zeros(count, dtype=np.int64)
         self.organising = np.zeros(count, dtype=bool)
         self.steering_to = np.full((count, 2), np.nan)
         self.target_stamps = np.full((count, self.target_count), -np.inf)
@@ -147,12 +169,15 @@ class SwarmController:
                 "claim",
                 "claim_distance",
                 "swap_with",
+                "vacancy",
+                "vacancy_hops",
                 "organising",
                 "position",
             ),
         )
         self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
         self._slot_indices: dict[int, SlotIndex] = {}  # by pattern id, built on first use
+        self._slot_table_cache: tuple | None = None  # see _slot_table
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
         self.pattern_leader: dict[int, int] = {}
         self._next_pattern = 0
@@ -176,15 +201,9 @@ class SwarmController:
         self._see(sensing.targets, self.target_stamps, self.target_estimates, now)
         self._see(sensing.obstacles, self.obstacle_stamps, self.obstacle_estimates, now)
         inbox = sensing.inbox
+        merge_sightings(self.target_stamps, self.target_estimates, inbox, "target_sightings")
         merge_sightings(
-            self.target_stamps, self.target_estimates, inbox, "target_stamp", "target_position"
-        )
-        merge_sightings(
-            self.obstacle_stamps,
-            self.obstacle_estimates,
-            inbox,
-            "obstacle_stamp",
-            "obstacle_position",
+            self.obstacle_stamps, self.obstacle_estimates, inbox, "obstacle_sightings"
         )
         sees_target = np.zeros(self.robot_count, dtype=bool)
         sees_target[sensing.targets.observers] = True
@@ -284,13 +303,30 @@ class SwarmController:
     def _claimed_points(self, robots: NDArray[np.int64]) -> NDArray:
         """The position (m) of each robot's claimed slot on the copy it holds (NaN: none)."""
         points = np.full((len(robots), 2), np.nan)
-        held = self.pattern_of[robots]
-        for index, rows in _groups(held, held >= 0):
-            slots = self._slot_index(int(index)).slots
-            rows = rows[self.claim[robots[rows]] >= 0]
-            if len(slots):
-                points[rows] = slots[np.minimum(self.claim[robots[rows]], len(slots) - 1)]
+        held, claim = self.pattern_of[robots], self.claim[robots]
+        rows = np.flatnonzero((held >= 0) & (claim >= 0))
+        if len(rows) == 0:
+            return points
+        ids, starts, sizes, table = self._slot_table()
+        where = np.searchsorted(ids, held[rows])
+        size = sizes[where]
+        given = size > 0
+        rows, where, size = rows[given], where[given], size[given]
+        points[rows] = table[starts[where] + np.minimum(claim[rows], size - 1)]
         return points
+
+    def _slot_table(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray, NDArray]:
+        """Every pattern copy's slots stacked (ids ascending; first row and count of each),
+        rebuilt only when the set of copies changed: one lookup serves all robots."""
+        key = tuple(self.patterns)
+        if self._slot_table_cache is None or self._slot_table_cache[0] != key:
+            ids = np.array(sorted(key), dtype=np.int64)
+            slots = [self.patterns[int(index)].slots for index in ids]
+            sizes = np.array([len(s) for s in slots], dtype=np.int64)
+            starts = np.cumsum(sizes) - sizes
+            table = np.vstack([*slots, np.zeros((0, 2))])
+            self._slot_table_cache = (key, (ids, starts, sizes, table))
+        return self._slot_table_cache[1]
 
     def outbox(self) -> dict[str, NDArray]:
         """Every robot's broadcast for this round (one bounded row per robot)."""
@@ -298,10 +334,10 @@ class SwarmController:
         return {
             "position": self.positions.copy(),
             "organising": self.organising.copy(),
-            "target_stamp": self.target_stamps.copy(),
-            "target_position": self.target_estimates.copy(),
-            "obstacle_stamp": self.obstacle_stamps.copy(),
-            "obstacle_position": self.obstacle_estimates.copy(),
+            "target_sightings": KnownSightings.of(self.target_stamps, self.target_estimates),
+            "obstacle_sightings": KnownSightings.of(
+                self.obstacle_stamps, self.obstacle_estimates
+            ),
             "leader": self.election.leader.copy(),
             "leader_stamp": self.election.stamp.copy(),
             "hop": self.election.hop.copy(),
@@ -312,6 +348,8 @@ class SwarmController:
             "claim": claim,
             "claim_distance": np.where(np.isfinite(claim[:, 0]), self.claim_distance, np.inf),
             "swap_with": self.swap_with.copy(),
+            "vacancy": self.vacancy.copy(),
+            "vacancy_hops": self.vacancy_hops.copy(),
         }
 
     # Upper layer -------------------------------------------------------------------------
@@ -464,6 +502,7 @@ class SwarmController:
         holding = (self.pattern_of >= 0) & sensing.active
         rule = self.settings.slot_rule
         heard = self._heard_claims() if rule == "claims" else None
+        self.vacancy[:] = np.nan
         if heard is not None:
             # each pattern's claim round sees only the claims its own holders heard
             listening = holding[heard.receivers]
@@ -486,6 +525,16 @@ class SwarmController:
                     self.swap_with[group],
                     steady,
                     index=self._slot_index(index),
+                    verify=self._verify_range(),
+                )
+                self.vacancy[group], self.vacancy_hops[group] = vouch_vacancies(
+                    sensing.positions,
+                    group,
+                    claims,
+                    slots,
+                    heard.subset(heard_by.get(index, _NO_ROWS)),
+                    self._verify_range(),
+                    index=self._slot_index(index),
                 )
             elif rule == "assignment":
                 claims = _central_assignment(sensing.positions[group], slots)
@@ -494,10 +543,24 @@ class SwarmController:
             self.claim[group] = claims
             given = claims >= 0
             self.steering_to[group[given]] = slots[claims[given]]
+            if rule == "claims":
+                self._steer_unclaimed(sensing.positions, group[~given], int(index))
             self.claim_distance[group] = np.linalg.norm(
                 sensing.positions[group] - slots[np.maximum(claims, 0)], axis=1
             )
         self._follow_organisers(sensing)
+
+    def _verify_range(self) -> float:
+        """m: a robot on a slot this near is heard (radio range less r_n, at least r_n)."""
+        reach = self.settings.neighbourhood_radius
+        return max(self.settings.comm_range - reach, reach)
+
+    def _steer_unclaimed(self, positions: NDArray, robots: NDArray[np.int64], pattern: int) -> None:
+        """A robot left without a claim steers to its nearest slot (Eq. 20) without claiming
+        it, so it stays by the pattern until it learns of a free slot."""
+        if len(robots):
+            _, nearest = self._slot_index(pattern).tree.query(positions[robots])
+            self.steering_to[robots] = self._slot_index(pattern).slots[nearest]
 
     def _heard_claims(self) -> NeighbourClaims:
         memory = self.memory
@@ -513,6 +576,8 @@ class SwarmController:
             memory.values["claim_distance"],
             memory.values["position"],
             memory.values["swap_with"],
+            memory.values["vacancy"],
+            memory.values["vacancy_hops"],
         )
 
     def _follow_organisers(self, sensing: Sensing) -> None:

@@ -27,7 +27,7 @@ corrections); robots share one clock.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -110,41 +110,141 @@ def run_starts(ordered: NDArray) -> NDArray[np.int64]:
     return np.flatnonzero(np.concatenate([[True], ordered[1:] != ordered[:-1]]))
 
 
+#: Rows from which ``first_per_group`` filters key by key instead of sorting (measured: the
+#: two cross between 500 and 1000 rows).
+SORT_BELOW = 512
+
+
 def first_per_group(groups: NDArray[np.int64], *keys: NDArray) -> NDArray[np.int64]:
     """Index of the best row of each group: rows sorted by ``keys`` (first key most
-    significant, ascending), the first row of every distinct group value."""
-    if len(groups) == 0:
+    significant, ascending, NaN last), the first row of every distinct group value; in
+    ascending group order.
+
+    The rows ``np.lexsort`` on (groups, *keys) puts first. From ``SORT_BELOW`` rows on they
+    are found without a sort (a multi-key sort costs tens of ms on 20 000 rows): key by key,
+    each group keeps only its rows at the group's minimum (one ``minimum.at`` per key over
+    a table indexed by group), then the earliest row."""
+    count = len(groups)
+    if count == 0:
         return np.zeros(0, dtype=np.int64)
-    order = np.lexsort((*reversed(keys), groups))
-    return order[run_starts(groups[order])]
+    if count < SORT_BELOW:
+        order = np.lexsort((*reversed(keys), groups))
+        return order[run_starts(groups[order])]
+    low, high = int(groups.min()), int(groups.max())
+    if low >= 0 and high < 4 * count + 1024:
+        slots, size = groups, high + 1
+    else:  # sparse or negative group values: number them densely, in ascending order
+        values, slots = np.unique(groups, return_inverse=True)
+        size = len(values)
+    rows = np.arange(count)
+    for key in keys:
+        if len(rows) == 0:
+            break
+        slot, value = slots[rows], key[rows]
+        if value.dtype.kind == "f":
+            best = np.full(size, np.nan)
+            np.fmin.at(best, slot, value)
+            at = best[slot]
+            rows = rows[(value == at) | np.isnan(at)]
+        else:
+            value = value.astype(np.int64, copy=False)
+            best = np.full(size, np.iinfo(np.int64).max)
+            np.minimum.at(best, slot, value)
+            rows = rows[value == best[slot]]
+    first = np.full(size, count)
+    np.minimum.at(first, slots[rows], rows)
+    return first[first < count]
+
+
+#: Sightings tables up to this many cells first check whether any message can be news (two
+#: passes over the tables; worth it for a small swarm that sees every item itself, not for
+#: thousands of robots that each know a few of hundreds of targets).
+QUICK_CHECK_CELLS = 1 << 14
+
+
+@dataclass(frozen=True)
+class KnownSightings:
+    """A broadcast's sightings table (M robots x K items) as its known entries only (those
+    with a finite stamp): entries ``starts[r]:starts[r + 1]`` are robot r's, in item order.
+    One pass over the table builds it, where a copy of the table would be N x K (30 MB a
+    round at 5000 robots and 250 targets, while each robot knows a few)."""
+
+    starts: NDArray[np.int64]  # (M + 1,)
+    items: NDArray[np.int64]  # (known,)
+    stamps: NDArray  # (known,) s
+    positions: NDArray  # (known, 2) m
+
+    @classmethod
+    def of(cls, stamps: NDArray, positions: NDArray) -> KnownSightings:
+        """From ``stamps`` (M, K) s (-inf: unknown) and ``positions`` (M, K, 2) m."""
+        rows, items = np.nonzero(stamps > -np.inf)
+        starts = np.zeros(len(stamps) + 1, dtype=np.int64)
+        np.cumsum(np.bincount(rows, minlength=len(stamps)), out=starts[1:])
+        return cls(starts, items, stamps[rows, items], positions[rows, items])
+
+    @classmethod
+    def stack(cls, parts: Sequence[KnownSightings]) -> KnownSightings:
+        """Several broadcasts' tables one after the other (rows renumbered in order)."""
+        offsets = np.cumsum([0, *(int(part.starts[-1]) for part in parts[:-1])])
+        return cls(
+            np.concatenate(
+                [parts[0].starts[:1]]
+                + [part.starts[1:] + offset for part, offset in zip(parts, offsets, strict=True)]
+            ),
+            np.concatenate([part.items for part in parts]),
+            np.concatenate([part.stamps for part in parts]),
+            np.concatenate([part.positions for part in parts]),
+        )
+
+    def __len__(self) -> int:
+        return len(self.starts) - 1
 
 
 def merge_sightings(
-    stamps: NDArray, positions: NDArray, inbox: Inbox, stamp_key: str, position_key: str
+    stamps: NDArray,
+    positions: NDArray,
+    inbox: Inbox,
+    stamp_key: str,
+    position_key: str | None = None,
 ) -> None:
     """Keep, per robot and item, the freshest sighting among its own and its inbox (in
-    place). ``stamps`` (N, K) s (-inf: unknown), ``positions`` (N, K, 2) m."""
+    place). ``stamps`` (N, K) s (-inf: unknown), ``positions`` (N, K, 2) m. The inbox field
+    ``stamp_key`` is either a dense (M, K) stamp table, its positions under
+    ``position_key``, or ``KnownSightings`` (positions included)."""
     if len(inbox) == 0 or stamps.shape[1] == 0:
         return
-    table, rows = _rows_of(inbox.fields, stamp_key)  # (M, K), (E,)
+    table, rows = _rows_of(inbox.fields, stamp_key)  # (M, K) or KnownSightings, (E,)
+    sparse = isinstance(table, KnownSightings)
+    if stamps.size <= QUICK_CHECK_CELLS:
+        newest = table.stamps.max(initial=-np.inf) if sparse else table.max(axis=0)
+        if np.all(newest <= stamps.min(axis=0)):
+            return  # no message can be fresher than what every robot holds (a swarm in sight)
     # only the items a sender knows (a finite stamp) can be news: expand those per edge,
     # in (edge, item) order
-    known_row, known_item = np.nonzero(table > -np.inf)
-    per_row = np.bincount(known_row, minlength=len(table))
-    first_known = np.cumsum(per_row) - per_row
+    if sparse:
+        first_known = table.starts[:-1]
+        per_row, known_item = np.diff(table.starts), table.items
+    else:
+        known_row, known_item = np.nonzero(table > -np.inf)
+        per_row = np.bincount(known_row, minlength=len(table))
+        first_known = np.cumsum(per_row) - per_row
     per_edge = per_row[rows]
     edge = np.repeat(np.arange(len(rows)), per_edge)
     start = np.cumsum(per_edge) - per_edge
-    item = known_item[first_known[rows][edge] + np.arange(len(edge)) - start[edge]]
-    heard = table[rows[edge], item]
+    known = first_known[rows][edge] + np.arange(len(edge)) - start[edge]
+    item = known_item[known]
+    heard = table.stamps[known] if sparse else table[rows[edge], item]
     news = heard > stamps[inbox.receivers[edge], item]
-    edge, item, heard = edge[news], item[news], heard[news]
+    edge, item, heard, known = edge[news], item[news], heard[news], known[news]
     if len(edge) == 0:
         return
     receiver = inbox.receivers[edge]
     best = first_per_group(receiver * stamps.shape[1] + item, -heard)
-    edge, item, receiver = edge[best], item[best], receiver[best]
+    edge, item, receiver, known = edge[best], item[best], receiver[best], known[best]
     stamps[receiver, item] = heard[best]
+    if sparse:
+        positions[receiver, item] = table.positions[known]
+        return
     where, position_rows = _rows_of(inbox.fields, position_key)
     positions[receiver, item] = where[position_rows[edge], item]
 
@@ -169,24 +269,7 @@ class NeighbourMemory:
 
     def update(self, inbox: Inbox, now: float) -> None:
         if len(inbox):
-            receivers = np.concatenate([inbox.receivers, self.receivers])
-            senders = np.concatenate([inbox.senders, self.senders])
-            heard = np.concatenate([np.full(len(inbox), now), self.heard])
-            values = {
-                name: np.concatenate([inbox.fields[name], self.values[name]])
-                if name in self.values
-                else inbox.fields[name]
-                for name in self.names
-            }
-            keys = receivers * self.robot_count + senders
-            order = np.argsort(keys, kind="stable")  # a key's first row is the newest
-            newest = order[run_starts(keys[order])]
-            self.receivers, self.senders, self.heard = (
-                receivers[newest],
-                senders[newest],
-                heard[newest],
-            )
-            self.values = {name: value[newest] for name, value in values.items()}
+            self._merge(inbox, now)
         fresh = self.heard >= now - self.memory - 1e-9
         if not fresh.all():
             self.receivers, self.senders, self.heard = (
@@ -195,6 +278,42 @@ class NeighbourMemory:
                 self.heard[fresh],
             )
             self.values = {name: value[fresh] for name, value in self.values.items()}
+
+    def _merge(self, inbox: Inbox, now: float) -> None:
+        """Take the inbox in: per (receiver, sender) key the inbox's first message replaces
+        what was remembered. Entries stay sorted by key; the remembered ones are sorted
+        already, so only the inbox is sorted and the two are merged by ``searchsorted``."""
+        keys = inbox.receivers * self.robot_count + inbox.senders
+        order = np.argsort(keys, kind="stable")
+        ordered = keys[order]
+        starts = run_starts(ordered)
+        new_rows, new_keys = order[starts], ordered[starts]
+        old_keys = self.receivers * self.robot_count + self.senders
+        where = np.minimum(np.searchsorted(new_keys, old_keys), len(new_keys) - 1)
+        kept = np.flatnonzero(new_keys[where] != old_keys)
+        if len(kept):
+            kept_keys = old_keys[kept]
+            at_new = np.arange(len(new_rows)) + np.searchsorted(kept_keys, new_keys)
+            at_old = np.arange(len(kept)) + np.searchsorted(new_keys, kept_keys)
+
+        def column(new: NDArray, old: NDArray | None) -> NDArray:
+            if old is None or len(kept) == 0:
+                return new
+            merged = np.empty((len(new) + len(kept),) + new.shape[1:], np.result_type(new, old))
+            merged[at_new] = new
+            merged[at_old] = old[kept]
+            return merged
+
+        self.receivers = column(inbox.receivers[new_rows], self.receivers)
+        self.senders = column(inbox.senders[new_rows], self.senders)
+        self.heard = column(np.full(len(new_rows), now), self.heard)
+        values, picked = {}, {}
+        for name in self.names:
+            table, rows = _rows_of(inbox.fields, name)
+            if id(rows) not in picked:  # the fields of one broadcast share their rows
+                picked[id(rows)] = (rows, rows[new_rows])
+            values[name] = column(table[picked[id(rows)][1]], self.values.get(name))
+        self.values = values
 
     def forget(self, robots: NDArray[np.bool_]) -> None:
         """Drop what stopped robots remember and what was heard from them."""
@@ -270,7 +389,9 @@ class Election:
         # fewest hops, then the current parent (a lost message does not move the tree: the
         # robot's own row, heard within the memory, still names it), then the freshest
         switch = parent != self.parent[robot]
-        best = first_per_group(robot, leader, hop, switch, -stamp, parent)
+        # (leader, hop, switch) packed into one key of the same order (all three >= 0)
+        ranked = (leader * (int(hop.max(initial=0)) + 1) + hop) * 2 + switch
+        best = first_per_group(robot, ranked, -stamp, parent)
         chosen = robot[best]
         self.leader[chosen] = leader[best]
         self.stamp[chosen] = stamp[best]
