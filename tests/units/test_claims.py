@@ -141,11 +141,13 @@ def test_when_every_slot_is_claimed_the_robot_disputes_one_claimed_from_farther(
     assert claims.tolist() == [0]
 
 
-def test_a_robot_outnumbering_the_slots_still_heads_for_the_nearest():
-    """The only slot is claimed from nearer: the robot keeps aiming at it (not unclaimed)."""
+def test_a_robot_outnumbering_the_slots_stays_unclaimed():
+    """The only slot is claimed from nearer, and there is nothing else to dispute: the
+    surplus robot stays unclaimed, as the central solve leaves it (main after 47d0b6f; at
+    47d0b6f, where the mutation run was made, it claimed its nearest slot)."""
     positions = np.array([[0, 0.0], [0, 0.9]])
     claims, _ = _claim(positions, [0], [UNCLAIMED], [[0, 1]], (0, 1, [0, 1], -1))
-    assert claims.tolist() == [0]
+    assert claims.tolist() == [UNCLAIMED]
 
 
 def _line(origin):
