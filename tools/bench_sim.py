@@ -166,6 +166,11 @@ def _with_rates(scene: Scene, control: float | None, upper: float | None) -> Sce
     return replace(scene, rates=rates)
 
 
+def _with_slot_rule(scene: Scene, rule: str | None) -> Scene:
+    """``scene`` with its slot rule replaced where given ("claims", "assignment", "nearest")."""
+    return replace(scene, slot_rule=rule) if rule else scene
+
+
 def _in_subprocess(kind: str, count: int, seconds: float, rates: list[str]) -> dict:
     output = subprocess.run(
         [sys.executable, __file__, "--case", f"{kind}:{count}:{seconds}", *rates],
@@ -183,11 +188,18 @@ def main() -> None:
     parser.add_argument("--spacing", type=float, default=0.4, help="m between ring slots")
     parser.add_argument("--control-hz", type=float, help="control rate of every case")
     parser.add_argument("--upper-hz", type=float, help="upper-layer rate of every case")
+    parser.add_argument(
+        "--slot-rule", choices=("claims", "assignment", "nearest"), help="slot rule of every case"
+    )
     parser.add_argument("--case", help=argparse.SUPPRESS)  # kind:count:seconds, one process
     arguments = parser.parse_args()
     rates = [
         f"--{name}={value}"
-        for name, value in (("control-hz", arguments.control_hz), ("upper-hz", arguments.upper_hz))
+        for name, value in (
+            ("control-hz", arguments.control_hz),
+            ("upper-hz", arguments.upper_hz),
+            ("slot-rule", arguments.slot_rule),
+        )
         if value
     ]
     if arguments.case:
@@ -195,6 +207,7 @@ def main() -> None:
         generate_patterns([[0.0, 0.0]], [], preset("default"), 20)  # one-off start-up costs
         scene = _case(kind, int(count), float(seconds))
         scene = _with_rates(scene, arguments.control_hz, arguments.upper_hz)
+        scene = _with_slot_rule(scene, arguments.slot_rule)
         print(json.dumps(measure(scene)))
         return
     capacity = ring_capacity(arguments.spacing)
@@ -219,7 +232,8 @@ def main() -> None:
     print(
         f"\none swarm: {capacity} robots, the ring's length over {arguments.spacing} m; "
         "a robot-step is one robot for one control step "
-        f"({arguments.control_hz or Rates().control:g} Hz)"
+        f"({arguments.control_hz or Rates().control:g} Hz); slot rule: "
+        f"{arguments.slot_rule or 'claims (the default)'}"
     )
 
 
