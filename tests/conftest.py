@@ -1,3 +1,4 @@
+import signal
 from pathlib import Path
 
 import pytest
@@ -29,3 +30,9 @@ spawn = { center = [0.0, -6.0], radius = 1.0 }
 [[targets]]
 position = [0.0, 0.0]
 """
+
+
+def default_sigint() -> None:
+    """``preexec_fn`` for a CLI the test will Ctrl-C: a shell that starts the suite in the
+    background makes its children ignore SIGINT, so give the run a terminal's default."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -20,7 +20,7 @@ from ehgrn.upper.genome import (
 )
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 
-from .conftest import ROOT
+from .conftest import ROOT, default_sigint
 
 SMALL = EvolutionOptions(generations=6, popsize=24, parents=12, seed=5, workers=1)
 
@@ -227,7 +227,11 @@ def test_ctrl_c_keeps_the_best_genome_and_the_run_resumes(tmp_path):
         str(out),
     ]
     process = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+        preexec_fn=default_sigint,
     )
     deadline = time.monotonic() + 600  # generous: the state is waited for, not a time
     while not checkpoint.exists() and process.poll() is None and time.monotonic() < deadline:

@@ -24,6 +24,7 @@ from ehgrn.observers.mcap_log import McapLogger
 from ehgrn.scene import load_scene
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import resolve_genome
+from tests.conftest import default_sigint
 
 NODE = Path(__file__).parent / "node"
 
@@ -349,12 +350,6 @@ def test_snapshot_shows_the_scene(logged_run):
     assert image.std() > 0.02
 
 
-def _default_sigint() -> None:
-    """A shell that starts the suite in the background makes its children ignore SIGINT;
-    give the run the default a terminal gives, so that Ctrl-C reaches it."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _start_long_run(tmp_path):
     """Start a 10-hour run and return once its log holds 600 kB (a state, not a delay)."""
     scene = tmp_path / "long.toml"
@@ -364,7 +359,7 @@ def _start_long_run(tmp_path):
         [sys.executable, "-m", "ehgrn.cli", "run", str(scene), "--log", str(log)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
-        preexec_fn=_default_sigint,
+        preexec_fn=default_sigint,
     )
     deadline = time.monotonic() + 600  # only a guard against a run that never logs
     while not log.exists() or log.stat().st_size < 600_000:

@@ -16,6 +16,7 @@ from ehgrn.sweep.report import wilson_interval
 from ehgrn.sweep.results import SCHEMA_VERSION, read_metadata, read_rows
 from ehgrn.sweep.spec import load_sweep
 from ehgrn.sweep.worker import succeeded
+from tests.conftest import default_sigint
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Metrics that measure the machine, not the run.
@@ -233,6 +234,7 @@ def start_sweep(sweep: Path, out: Path, *extra) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        preexec_fn=default_sigint,
     )
 
 
