@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
+from ehgrn.lower.controller import NO_PATTERN, ControllerSettings, Sensing, SwarmController
+from ehgrn.lower.messages import Inbox
 from ehgrn.upper.genome import preset
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import generate_patterns
@@ -342,3 +343,121 @@ def test_the_diffusion_term_counts_the_obstacles_within_r_n_by_their_surface():
     sensing = bench.sense()
     assert len(sensing.obstacles) == 2
     assert controller._diffusion(sensing).tolist() == [[-1.0, 0.0]]
+
+
+def test_the_forward_speed_keeps_the_barrier_along_the_heading_and_not_only_the_command():
+    """One robot at the origin heading 45 degrees, an obstacle (radius 0.2 m) 0.35 m east,
+    its slot far to the north. The command points north, which the barrier allows, but
+    along the heading the robot closes on the obstacle at cos 45 of its forward speed f.
+    The gap is h = 0.35 - 0.2 - 0.037 (body) - 0.08 (margin) = 0.033 m, so the barrier
+    f cos 45 <= gamma h (gamma = 2 /s) holds f at 0.066 / cos 45 = 0.0933 m/s. With the
+    safety layer off, the same robot drives faster. r_n = 0.1 m keeps the obstacle (0.15 m
+    from its surface) out of the diffusion term."""
+    speeds = {}
+    for safety in (True, False):
+        settings = dataclasses.replace(
+            SETTINGS, count_settle_rounds=1, neighbourhood_radius=0.1, safety=safety
+        )
+        controller = SwarmController(1, preset("paper"), settings, obstacle_count=1)
+        bench = ObstacleBench(
+            controller, np.array([[0.0, 0.0]]), np.array([[0.0, 3.0]]), [[0.35, 0.0]], [0.2]
+        )
+        bench.headings = np.array([np.pi / 4])
+        _run(bench, 12)
+        assert controller.steering_to[0, 1] > 3.0  # a slot beyond the target, to the north
+        left, right = controller.control_step(bench.sense())
+        speeds[safety] = float((left[0] + right[0]) / 2 * SETTINGS.wheel_radius)
+    assert speeds[True] == pytest.approx(2.0 * 0.033 / np.cos(np.pi / 4), rel=1e-9)
+    assert speeds[False] > 0.3
+
+
+def test_tables_keep_growing_by_what_the_world_holds_beyond_them():
+    """Built for one obstacle; the world holds two: one column more, on every round."""
+    controller = SwarmController(2, preset("paper"), SETTINGS, target_count=1, obstacle_count=1)
+    obstacles = [[1.0, -1.0], [-1.0, -1.0]]
+    bench = ObstacleBench(
+        controller, np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 1.0]]), obstacles, [0.2, 0.2]
+    )
+    for _ in range(2):
+        bench.step()
+        assert controller.obstacle_count == 2 and controller.target_count == 1
+        assert controller.obstacle_stamps.shape == (2, 2)
+        assert controller.obstacle_estimates.shape == (2, 2, 2)
+    assert np.allclose(controller.obstacle_estimates[0], obstacles)
+
+
+def _two_versions(robots=3):
+    """A controller with two pattern versions registered: ``a`` by leader 0 on a target at
+    the origin, ``b`` by leader 1 on a target 0.3 m east."""
+    controller = SwarmController(robots, preset("paper"), SETTINGS)
+    none = np.zeros((0, 2))
+    a = controller._pattern_index(np.array([[0.0, 0.0]]), none, robots, np.array([0]), 0)
+    b = controller._pattern_index(np.array([[0.3, 0.0]]), none, robots, np.array([0]), 1)
+    assert a != b
+    return controller, a, b
+
+
+def _offer(controller, receiver, versions, stamps):
+    """Robot ``receiver`` hears, in one round, each of ``versions`` with its stamp (s)."""
+    count = len(versions)
+    inbox = Inbox(
+        np.arange(count, dtype=np.int64),
+        np.full(count, receiver, dtype=np.int64),
+        {"pattern": np.asarray(versions, np.int64), "pattern_stamp": np.asarray(stamps, float)},
+    )
+    controller._adopt_patterns(inbox, np.ones(controller.robot_count, dtype=bool))
+
+
+def test_of_two_versions_heard_in_one_round_the_newer_wins_over_the_smaller_leader():
+    """Robot 2 holds nothing and hears leader 0's version (stamp 0.5 s) and leader 1's
+    (stamp 1.0 s) in the same round: it takes leader 1's, the newer."""
+    controller, a, b = _two_versions()
+    _offer(controller, 2, [a, b], [0.5, 1.0])
+    assert controller.pattern_of[2] == b and controller.pattern_stamp[2] == 1.0
+    assert controller.pattern_of[:2].tolist() == [NO_PATTERN, NO_PATTERN]
+
+
+def test_of_two_versions_as_new_heard_in_one_round_the_smaller_leader_wins():
+    """Both stamped 1.0 s, leader 1's row heard first: robot 2 takes leader 0's version."""
+    controller, a, b = _two_versions()
+    _offer(controller, 2, [b, a], [1.0, 1.0])
+    assert controller.pattern_of[2] == a
+
+
+def test_a_version_no_newer_than_the_held_one_is_not_taken():
+    """Robot 2 holds leader 1's version stamped 1.0 s; leader 0's, stamped 1.0 s too, is
+    heard later: robot 2 keeps its copy and its claim (equal stamps are no news)."""
+    controller, a, b = _two_versions()
+    _offer(controller, 2, [b], [1.0])
+    claim = int(controller.claim[2])
+    _offer(controller, 2, [a], [1.0])
+    assert controller.pattern_of[2] == b and controller.claim[2] == claim
+    _offer(controller, 2, [a], [1.5])
+    assert controller.pattern_of[2] == a
+
+
+def test_two_robots_with_crossed_claims_swap_them_once_both_proposed():
+    """Six robots on the slots of their pattern (claims rule). Robots 0 and 1 are made to
+    claim each other's slot and broadcast it: in the next round each proposes the swap to
+    the other (it lowers their total squared distance by far more than 0.05 m^2), and in
+    the round after that both swap, back to the slot each sits on."""
+    settings = dataclasses.replace(SETTINGS, slot_rule="claims")
+    controller = SwarmController(6, preset("paper"), settings)
+    bench = Bench(controller, _ring(6), np.array([[0.0, 0.0]]))
+    _run(bench, 40)
+    slots = controller.patterns[int(controller.pattern_of[0])].slots
+    bench.positions = slots[controller.claim].copy()  # every robot on its own slot
+    _run(bench, 3)
+    own = controller.claim.copy()
+    assert len(set(own.tolist())) == 6
+    # one round by hand: robots 0 and 1 cross their claims before they broadcast
+    sensing = bench.sense()
+    controller.control_step(sensing)
+    controller.claim[[0, 1]] = own[[1, 0]]
+    bench.radio.broadcast(bench.round, bench.positions, bench.active, controller.outbox())
+    bench.round += 1
+    bench.step(upper_every=1000)
+    assert controller.claim[[0, 1]].tolist() == own[[1, 0]].tolist()  # kept: nobody disputes
+    assert controller.swap_with[0] == 1 and controller.swap_with[1] == 0
+    bench.step(upper_every=1000)
+    assert np.array_equal(controller.claim, own)
