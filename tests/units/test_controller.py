@@ -376,7 +376,11 @@ def test_tables_keep_growing_by_what_the_world_holds_beyond_them():
     controller = SwarmController(2, preset("paper"), SETTINGS, target_count=1, obstacle_count=1)
     obstacles = [[1.0, -1.0], [-1.0, -1.0]]
     bench = ObstacleBench(
-        controller, np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 1.0]]), obstacles, [0.2, 0.2]
+        controller,
+        np.array([[0.0, 0.0], [1.0, 0.0]]),
+        np.array([[0.0, 1.0]]),
+        obstacles,
+        [0.2, 0.2],
     )
     for _ in range(2):
         bench.step()

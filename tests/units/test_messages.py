@@ -175,3 +175,54 @@ def test_a_subtree_counts_the_recent_reports_of_children_under_the_same_leader()
     leader[1] = -1
     active[2] = False
     assert subtree_counts(memory, leader, active, 1.0, 0.25).tolist() == [3.0, 1.0, 0.0, 1.0, 1.0]
+
+
+def _election_round(state, heard, organising, now):
+    """One ``Election.step`` from a hand-made state (leader, stamp, hop, parent per robot)
+    and heard edges (receiver, sender, leader, leader_stamp, hop)."""
+    election = Election(*(np.array(column) for column in state))
+    receivers, senders, leaders, stamps, hops = (np.array(c) for c in zip(*heard, strict=True))
+    inbox = Inbox(
+        senders.astype(np.int64),
+        receivers.astype(np.int64),
+        {"leader": leaders, "leader_stamp": stamps.astype(float), "hop": hops},
+    )
+    count = len(election.leader)
+    election.step(inbox, np.array(organising), np.ones(count, bool), now, 1.0)
+    return election
+
+
+def test_the_tree_keeps_its_parent_among_equal_hops_and_takes_fewer_hops_when_offered():
+    """Leader 0 (organising); robots 1 and 2 are one hop from it, robot 3 two hops, by robot
+    1. Robot 4 has heard nobody. At t = 0.05 s robot 3 hears robot 2 first, then its parent
+    1, both at hop 1 of leader 0: it keeps parent 1 (a tie does not move the tree). In a
+    second round it also hears robot 0 itself: one hop is fewer, so it switches to parent 0."""
+    state = (
+        [NOBODY, 0, 0, 0, NOBODY],
+        [-np.inf, 0.0, 0.0, 0.0, -np.inf],
+        [0, 1, 1, 2, 0],
+        [NOBODY, 0, 0, 1, NOBODY],
+    )
+    organising = [True, False, False, False, False]
+    election = _election_round(state, [(3, 2, 0, 0.0, 1), (3, 1, 0, 0.0, 1)], organising, 0.05)
+    assert election.leader.tolist() == [0, 0, 0, 0, NOBODY]
+    assert election.parent.tolist() == [NOBODY, 0, 0, 1, NOBODY]
+    assert election.hop.tolist() == [0, 1, 1, 2, 0]
+    assert election.stamp.tolist() == [0.05, 0.0, 0.0, 0.0, -np.inf]
+    heard = [(3, 2, 0, 0.0, 1), (3, 1, 0, 0.0, 1), (3, 0, 0, 0.05, 0)]
+    election = _election_round(state, heard, organising, 0.1)
+    assert election.parent[3] == 0 and election.hop[3] == 1 and election.stamp[3] == 0.05
+
+
+def test_of_two_leaders_heard_the_smaller_id_wins_even_from_farther():
+    """Robot 2 follows leader 4 at one hop and hears, by robot 1, of leader 0 three hops
+    away (robot 0 is out of its range): it takes leader 0."""
+    state = (
+        [NOBODY, 0, 4, NOBODY, 4],
+        [-np.inf, 0.0, 0.0, -np.inf, 0.05],
+        [0, 2, 1, 0, 0],
+        [NOBODY, 3, 4, NOBODY, NOBODY],
+    )
+    organising = [False, False, False, False, True]
+    election = _election_round(state, [(2, 1, 0, 0.0, 2), (2, 4, 4, 0.05, 0)], organising, 0.05)
+    assert election.leader[2] == 0 and election.parent[2] == 1 and election.hop[2] == 3
