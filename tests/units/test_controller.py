@@ -8,6 +8,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from ehgrn.lower.controller import NO_PATTERN, ControllerSettings, Sensing, SwarmController
+from ehgrn.lower.grn import LowerLayerOptions
 from ehgrn.lower.messages import Inbox
 from ehgrn.upper.genome import preset
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
@@ -372,8 +373,9 @@ def test_the_forward_speed_keeps_the_barrier_along_the_heading_and_not_only_the_
 
 
 def test_tables_keep_growing_by_what_the_world_holds_beyond_them():
-    """Built for one obstacle; the world holds two: one column more, on every round."""
-    controller = SwarmController(2, preset("paper"), SETTINGS, target_count=1, obstacle_count=1)
+    """Built for one obstacle; the world holds two: one column more, on every round (and
+    built for no target, the world's one target is one column)."""
+    controller = SwarmController(2, preset("paper"), SETTINGS, target_count=0, obstacle_count=1)
     obstacles = [[1.0, -1.0], [-1.0, -1.0]]
     bench = ObstacleBench(
         controller,
@@ -385,6 +387,7 @@ def test_tables_keep_growing_by_what_the_world_holds_beyond_them():
     for _ in range(2):
         bench.step()
         assert controller.obstacle_count == 2 and controller.target_count == 1
+        assert controller.target_stamps.shape == (2, 1)
         assert controller.obstacle_stamps.shape == (2, 2)
         assert controller.obstacle_estimates.shape == (2, 2, 2)
     assert np.allclose(controller.obstacle_estimates[0], obstacles)
@@ -414,18 +417,21 @@ def _offer(controller, receiver, versions, stamps):
 
 def test_of_two_versions_heard_in_one_round_the_newer_wins_over_the_smaller_leader():
     """Robot 2 holds nothing and hears leader 0's version (stamp 0.5 s) and leader 1's
-    (stamp 1.0 s) in the same round: it takes leader 1's, the newer."""
-    controller, a, b = _two_versions()
-    _offer(controller, 2, [a, b], [0.5, 1.0])
-    assert controller.pattern_of[2] == b and controller.pattern_stamp[2] == 1.0
-    assert controller.pattern_of[:2].tolist() == [NO_PATTERN, NO_PATTERN]
+    (stamp 1.0 s) in the same round, in either order: it takes leader 1's, the newer."""
+    for order in ((0, 1), (1, 0)):
+        controller, a, b = _two_versions()
+        versions, stamps = np.array([a, b]), np.array([0.5, 1.0])
+        _offer(controller, 2, versions[list(order)], stamps[list(order)])
+        assert controller.pattern_of[2] == b and controller.pattern_stamp[2] == 1.0
+        assert controller.pattern_of[:2].tolist() == [NO_PATTERN, NO_PATTERN]
 
 
 def test_of_two_versions_as_new_heard_in_one_round_the_smaller_leader_wins():
-    """Both stamped 1.0 s, leader 1's row heard first: robot 2 takes leader 0's version."""
-    controller, a, b = _two_versions()
-    _offer(controller, 2, [b, a], [1.0, 1.0])
-    assert controller.pattern_of[2] == a
+    """Both stamped 1.0 s, heard in either order: robot 2 takes leader 0's version."""
+    for first_b in (True, False):
+        controller, a, b = _two_versions()
+        _offer(controller, 2, [b, a] if first_b else [a, b], [1.0, 1.0])
+        assert controller.pattern_of[2] == a
 
 
 def test_a_version_no_newer_than_the_held_one_is_not_taken():
@@ -465,3 +471,54 @@ def test_two_robots_with_crossed_claims_swap_them_once_both_proposed():
     assert controller.swap_with[0] == 1 and controller.swap_with[1] == 0
     bench.step(upper_every=1000)
     assert np.array_equal(controller.claim, own)
+
+
+def test_taking_a_copy_claims_its_nearest_slot_for_each_robot_even_of_a_single_slot():
+    """Robots without a claim take a copy: each claims the slot nearest its own position
+    and knows its own distance to it; a copy with one slot is claimed too."""
+    controller = SwarmController(2, preset("paper"), SETTINGS)
+    none = np.zeros((0, 2))
+    two = controller._pattern_index(np.array([[0.0, 0.0]]), none, 2, np.array([0]), 0)
+    one = controller._pattern_index(np.array([[0.0, 0.0]]), none, 1, np.array([0]), 1)
+    slots = controller.patterns[two].slots
+    assert len(slots) == 2 and len(controller.patterns[one].slots) == 1
+    controller.positions = np.array([slots[1] + [0.3, 0.0], slots[0] + [0.0, 0.1]])
+    controller._hold(np.array([0, 1]), np.array([two, two]), np.array([1.0, 1.0]))
+    assert controller.claim.tolist() == [1, 0]
+    assert np.allclose(controller.claim_distance, [0.3, 0.1])
+    controller = SwarmController(2, preset("paper"), SETTINGS)
+    one = controller._pattern_index(np.array([[0.0, 0.0]]), none, 1, np.array([0]), 1)
+    controller._hold(np.array([0, 1]), np.array([one, one]), np.array([1.0, 1.0]))
+    assert controller.claim.tolist() == [0, 0]
+
+
+def test_commands_slower_than_the_arrival_speed_stop_the_wheels():
+    """With an arrival speed of 10 m/s every command is slower: no wheel turns; with the
+    default (0.02 m/s) the robots off their slots drive."""
+    for arrival, moving in ((10.0, False), (LowerLayerOptions().arrival_speed, True)):
+        lower = dataclasses.replace(LowerLayerOptions(), arrival_speed=arrival)
+        controller = SwarmController(6, preset("paper"), SETTINGS, lower_options=lower)
+        bench = Bench(controller, _ring(6), np.array([[0.0, 0.0]]))
+        _run(bench, 15)
+        left, right = controller.control_step(bench.sense())
+        assert np.any(np.abs(left) + np.abs(right) > 0) == moving
+
+
+def test_holders_steer_to_their_slots_and_the_lost_to_the_mean_of_the_organisers_heard():
+    """Robots 0 and 1 see the target at (0.5, 0) and organise, at (0.5, 1) and (0.5, -1);
+    robot 2 hears both and heads for their mean (0.5, 0). Robot 3 is out of everyone's
+    range. Once robots 0-2 hold a pattern, the holders steer to their slots while robot 3,
+    still lost and hearing nobody, steers nowhere."""
+    positions = np.array([[0.5, 1.0], [0.5, -1.0], [4.5, 0.0], [60.0, 0.0]])
+    controller = SwarmController(4, preset("paper"), SETTINGS)
+    bench = Bench(controller, positions, np.array([[0.5, 0.0]]), sensing_range=2.0)
+    _run(bench, 2)
+    assert np.all(controller.pattern_of < 0)
+    assert np.allclose(controller.steering_to[2], [0.5, 0.0])
+    _run(bench, 30)
+    held = controller.pattern_of[:3]
+    assert np.all(held >= 0) and controller.pattern_of[3] < 0
+    for robot in range(3):
+        slots = controller.patterns[int(held[robot])].slots
+        assert np.allclose(controller.steering_to[robot], slots[controller.claim[robot]])
+    assert np.all(np.isnan(controller.steering_to[3]))
