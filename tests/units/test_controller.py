@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from ehgrn.lower.claims import UNCLAIMED
 from ehgrn.lower.controller import NO_PATTERN, ControllerSettings, Sensing, SwarmController
 from ehgrn.lower.grn import LowerLayerOptions
 from ehgrn.lower.messages import Inbox
@@ -522,3 +523,42 @@ def test_holders_steer_to_their_slots_and_the_lost_to_the_mean_of_the_organisers
         slots = controller.patterns[int(held[robot])].slots
         assert np.allclose(controller.steering_to[robot], slots[controller.claim[robot]])
     assert np.all(np.isnan(controller.steering_to[3]))
+
+
+def test_the_outbox_names_the_claimed_slot_of_each_copy_held_also_one_made_later():
+    """Robot 0 takes a two-slot copy and broadcasts its claimed slot; then a one-slot copy
+    is made and robot 1 takes it: its broadcast names that single slot, robot 0's is
+    unchanged."""
+    controller = SwarmController(2, preset("paper"), SETTINGS)
+    none = np.zeros((0, 2))
+    two = controller._pattern_index(np.array([[0.0, 0.0]]), none, 2, np.array([0]), 0)
+    controller.positions = controller.patterns[two].slots[[1, 0]].copy()
+    controller._hold(np.array([0]), np.array([two]), np.array([1.0]))
+    first = controller.outbox()["claim"]
+    assert np.allclose(first[0], controller.patterns[two].slots[1])
+    assert np.all(np.isnan(first[1]))
+    one = controller._pattern_index(np.array([[0.4, 0.0]]), none, 1, np.array([0]), 1)
+    controller._hold(np.array([1]), np.array([one]), np.array([1.5]))
+    claim = controller.outbox()["claim"]
+    assert np.allclose(claim[1], controller.patterns[one].slots[0])
+    assert np.allclose(claim[0], first[0])
+
+
+def test_a_surplus_robot_under_the_claims_rule_steers_to_its_nearest_slot_unclaimed():
+    """Three robots hold a copy with two slots (no target in sight, so nobody regenerates).
+    Everyone hears everyone (20 m radio). Robots 0 and 1 sit on the slots and keep them;
+    robot 2, 0.3 m from slot 1, claims nothing and steers to slot 1, its nearest."""
+    settings = dataclasses.replace(SETTINGS, slot_rule="claims")
+    controller = SwarmController(3, preset("paper"), settings)
+    none = np.zeros((0, 2))
+    two = controller._pattern_index(np.array([[0.0, 0.0]]), none, 2, np.array([0]), 0)
+    slots = controller.patterns[two].slots
+    positions = np.vstack([slots, slots[1] + [0.3, 0.0]])
+    controller.positions = positions.copy()
+    controller._hold(np.arange(3), np.full(3, two), np.zeros(3))
+    bench = Bench(controller, positions, np.array([[50.0, 50.0]]), comm_range=20.0)
+    bench.round = 1  # no upper-layer tick
+    _run(bench, 6)
+    assert controller.pattern_of.tolist() == [two, two, two]
+    assert controller.claim.tolist() == [0, 1, UNCLAIMED]
+    assert np.allclose(controller.steering_to, slots[[0, 1, 1]])
