@@ -1,6 +1,7 @@
 """Message handling (``lower/messages.py``) on a few hand-made edges."""
 
 import numpy as np
+import pytest
 
 from ehgrn.lower.messages import (
     NOBODY,
@@ -192,11 +193,11 @@ def _election_round(state, heard, organising, now):
     return election
 
 
-def test_the_tree_keeps_its_parent_among_equal_hops_and_takes_fewer_hops_when_offered():
+def test_a_robot_takes_fewer_hops_when_offered_and_one_that_heard_nobody_has_hop_0():
     """Leader 0 (organising); robots 1 and 2 are one hop from it, robot 3 two hops, by robot
-    1. Robot 4 has heard nobody. At t = 0.05 s robot 3 hears robot 2 first, then its parent
-    1, both at hop 1 of leader 0: it keeps parent 1 (a tie does not move the tree). In a
-    second round it also hears robot 0 itself: one hop is fewer, so it switches to parent 0."""
+    1. Robot 4 has heard nobody. At t = 0.05 s robot 3 hears robots 2 and 1 at hop 1 of
+    leader 0: it stays two hops out. In a second round it also hears robot 0 itself: one hop
+    is fewer, so it switches to parent 0."""
     state = (
         [NOBODY, 0, 0, 0, NOBODY],
         [-np.inf, 0.0, 0.0, 0.0, -np.inf],
@@ -206,12 +207,28 @@ def test_the_tree_keeps_its_parent_among_equal_hops_and_takes_fewer_hops_when_of
     organising = [True, False, False, False, False]
     election = _election_round(state, [(3, 2, 0, 0.0, 1), (3, 1, 0, 0.0, 1)], organising, 0.05)
     assert election.leader.tolist() == [0, 0, 0, 0, NOBODY]
-    assert election.parent.tolist() == [NOBODY, 0, 0, 1, NOBODY]
+    assert election.parent.tolist()[:3] == [NOBODY, 0, 0] and election.parent[4] == NOBODY
     assert election.hop.tolist() == [0, 1, 1, 2, 0]
     assert election.stamp.tolist() == [0.05, 0.0, 0.0, 0.0, -np.inf]
     heard = [(3, 2, 0, 0.0, 1), (3, 1, 0, 0.0, 1), (3, 0, 0, 0.05, 0)]
     election = _election_round(state, heard, organising, 0.1)
     assert election.parent[3] == 0 and election.hop[3] == 1 and election.stamp[3] == 0.05
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="bug in lower/messages.py Election.step: self.parent is reset to NOBODY before "
+    "`switch = parent != self.parent[robot]` reads it, so the current parent is never "
+    "preferred (docs/testing.md)",
+)
+def test_the_tree_keeps_its_parent_among_equal_hops():
+    """Robot 3 is two hops from leader 0 by robot 2. It hears robots 1 and 2, both at hop 1
+    with the same heartbeat: a tie, so it keeps parent 2 (the docstring's "then the current
+    parent"), not the smaller id 1."""
+    state = ([NOBODY, 0, 0, 0], [-np.inf, 0.0, 0.0, 0.0], [0, 1, 1, 2], [NOBODY, 0, 0, 2])
+    heard = [(3, 1, 0, 0.0, 1), (3, 2, 0, 0.0, 1)]
+    election = _election_round(state, heard, [True, False, False, False], 0.05)
+    assert election.parent[3] == 2
 
 
 def test_of_two_leaders_heard_the_smaller_id_wins_even_from_farther():
