@@ -5,10 +5,19 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ehgrn.lower.controller import Sensing, SwarmController
+from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
 from ehgrn.scene import Noise
 from ehgrn.sim.radio import Radio
 from ehgrn.sim.sensors import Sensors
+
+#: The paper's robots (0.8 m/s cap, r_n = 0.4 m, 20 Hz) on e-puck wheels, for controller benches.
+SETTINGS = ControllerSettings(
+    max_speed=0.8,
+    neighbourhood_radius=0.4,
+    control_period=0.05,
+    axle_length=0.053,
+    wheel_radius=0.0205,
+)
 
 
 class Bench:

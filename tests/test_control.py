@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ehgrn.errors import SimulationError
-from ehgrn.lower.controller import ControllerSettings, SwarmController
+from ehgrn.lower.controller import SwarmController
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
 from ehgrn.observers.metrics_observer import MetricsObserver
@@ -13,15 +13,7 @@ from ehgrn.sim.radio import Radio
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import preset
 
-from .realism_helpers import Bench
-
-SETTINGS = ControllerSettings(
-    max_speed=0.8,
-    neighbourhood_radius=0.4,
-    control_period=0.05,
-    axle_length=0.053,
-    wheel_radius=0.0205,
-)
+from .realism_helpers import SETTINGS, Bench
 
 
 def _scene(robots: str, extra: str = "", duration: float = 20.0, speed: float = 0.8):

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 
 from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, claim_slots, vouch_vacancies
-from ehgrn.lower.controller import ControllerSettings, SwarmController
+from ehgrn.lower.controller import SwarmController
 from ehgrn.metrics import MetricSample, caged, compute_metrics
 from ehgrn.observers.channels import encode_state
 from ehgrn.observers.metrics_observer import MetricsObserver
@@ -15,15 +15,7 @@ from ehgrn.sim.simulation import Simulation
 from ehgrn.sim.targets import TargetMotion, escape_direction
 from ehgrn.upper.genome import preset
 
-from .realism_helpers import Bench
-
-SETTINGS = ControllerSettings(
-    max_speed=0.8,
-    neighbourhood_radius=0.4,
-    control_period=0.05,
-    axle_length=0.053,
-    wheel_radius=0.0205,
-)
+from .realism_helpers import SETTINGS, Bench
 
 NOISY = """
 name = "noisy"

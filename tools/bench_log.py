@@ -28,16 +28,7 @@ def timed(with_log: bool, folder: Path) -> tuple[float, int]:
     simulation = Simulation(scene, observers=[MetricsObserver()])
     path = folder / "bench.mcap"
     if with_log:
-        simulation.observers.append(
-            McapLogger(
-                path,
-                scene.text,
-                scene.source,
-                simulation.genome.to_dict(),
-                simulation.start_poses,
-                scene.seed,
-            )
-        )
+        simulation.observers.append(McapLogger.of(path, simulation))
     summary = simulation.run()
     return summary.wall_time, path.stat().st_size if with_log else 0
 

@@ -202,9 +202,7 @@ class SwarmController:
         self._see(sensing.obstacles, self.obstacle_stamps, self.obstacle_estimates, now)
         inbox = sensing.inbox
         merge_sightings(self.target_stamps, self.target_estimates, inbox, "target_sightings")
-        merge_sightings(
-            self.obstacle_stamps, self.obstacle_estimates, inbox, "obstacle_sightings"
-        )
+        merge_sightings(self.obstacle_stamps, self.obstacle_estimates, inbox, "obstacle_sightings")
         sees_target = np.zeros(self.robot_count, dtype=bool)
         sees_target[sensing.targets.observers] = True
         self.organising = active & sees_target
@@ -335,9 +333,7 @@ class SwarmController:
             "position": self.positions.copy(),
             "organising": self.organising.copy(),
             "target_sightings": KnownSightings.of(self.target_stamps, self.target_estimates),
-            "obstacle_sightings": KnownSightings.of(
-                self.obstacle_stamps, self.obstacle_estimates
-            ),
+            "obstacle_sightings": KnownSightings.of(self.obstacle_stamps, self.obstacle_estimates),
             "leader": self.election.leader.copy(),
             "leader_stamp": self.election.stamp.copy(),
             "hop": self.election.hop.copy(),
@@ -512,6 +508,8 @@ class SwarmController:
             if len(slots) == 0:
                 continue
             if rule == "claims":
+                heard_here = heard.subset(heard_by.get(index, _NO_ROWS))
+                verify = self._verify_range()
                 pattern_before, claim_before = self._held_before
                 steady = (pattern_before[group] == index) & (
                     claim_before[group] == self.claim[group]
@@ -521,19 +519,19 @@ class SwarmController:
                     group,
                     self.claim[group],
                     slots,
-                    heard.subset(heard_by.get(index, _NO_ROWS)),
+                    heard_here,
                     self.swap_with[group],
                     steady,
                     index=self._slot_index(index),
-                    verify=self._verify_range(),
+                    verify=verify,
                 )
                 self.vacancy[group], self.vacancy_hops[group] = vouch_vacancies(
                     sensing.positions,
                     group,
                     claims,
                     slots,
-                    heard.subset(heard_by.get(index, _NO_ROWS)),
-                    self._verify_range(),
+                    heard_here,
+                    verify,
                     index=self._slot_index(index),
                 )
             elif rule == "assignment":

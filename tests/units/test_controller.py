@@ -8,22 +8,14 @@ import pytest
 from scipy.spatial import cKDTree
 
 from ehgrn.lower.claims import UNCLAIMED
-from ehgrn.lower.controller import NO_PATTERN, ControllerSettings, Sensing, SwarmController
+from ehgrn.lower.controller import NO_PATTERN, Sensing, SwarmController
 from ehgrn.lower.grn import LowerLayerOptions
 from ehgrn.lower.messages import Inbox
 from ehgrn.upper.genome import preset
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import generate_patterns
 
-from ..realism_helpers import Bench
-
-SETTINGS = ControllerSettings(
-    max_speed=0.8,
-    neighbourhood_radius=0.4,
-    control_period=0.05,
-    axle_length=0.053,
-    wheel_radius=0.0205,
-)
+from ..realism_helpers import SETTINGS, Bench
 
 
 class ObstacleBench(Bench):
