@@ -140,6 +140,8 @@ def measure(scene: Scene) -> dict:
         "full": full,
         "bare": bare,
         "cpu_ratio": cpu_full / cpu_bare,
+        "cpu_full": cpu_full,
+        "cpu_bare": cpu_bare,
         "upper_share": upper[0] / full,
         "per_robot_step_us": full / (scene.robot_count * len(commands)) * 1e6,
         "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,

@@ -4,10 +4,15 @@
     python tools/equality_harness.py check DIR [--seconds 10] [SCENE ...]
 
 ``record`` runs each scene for ``--seconds`` of simulated time and stores, per scene, every
-control step's actuator commands, the final joint positions, each robot's claim, pattern
-and steering point, the number of pattern generations and the radio counts. ``check`` runs
+control step's actuator commands, claims, steering points and vouched vacancies, the final
+joint positions and patterns held, the number of pattern generations and the radio counts.
+A scene is a name in ``scenes/`` or ``swarms-N``: ``tools/bench_sim.py``'s N robots in
+sub-swarms of 20 around their own targets (many pattern groups at once). ``check`` runs
 them again and compares: ``IDENTICAL`` (bit for bit) or the largest difference per array.
-Record with the old code (e.g. ``PYTHONPATH=/work/main``), check with the new.
+Record with the old code (e.g. ``PYTHONPATH=/work/main``), check with the new. Runs use one
+thread for OpenMP and BLAS: scikit-learn's k-means sums its threads' partial results in
+whatever order they finish, so with two threads the same scene can cluster differently
+from one run to the next (the Fig. 4 scene differed from a run of the same code).
 """
 
 from __future__ import annotations
@@ -18,8 +23,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_sim import swarms_scene
+from threadpoolctl import threadpool_limits
 
-from ehgrn.scene import load_scene
+from ehgrn.scene import Scene, load_scene
 from ehgrn.sim.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,28 +39,39 @@ SCENES = (
 )
 
 
+def _scene(name: str, seconds: float) -> Scene:
+    if name.startswith("swarms-"):
+        return swarms_scene(int(name.removeprefix("swarms-")), seconds)
+    return dataclasses.replace(load_scene(ROOT / "scenes" / f"{name}.toml"), duration=seconds)
+
+
 def fingerprint(name: str, seconds: float) -> tuple[dict[str, np.ndarray], float]:
     """What one run did (see the module docstring), and its wall time (s)."""
-    scene = dataclasses.replace(load_scene(ROOT / "scenes" / f"{name}.toml"), duration=seconds)
-    simulation = Simulation(scene)
-    commands = []
+    simulation = Simulation(_scene(name, seconds))
+    controller = simulation.controller
+    commands, claims, steering, vacancies = [], [], [], []
     step = simulation.control_step
 
     def recorded(index: int) -> None:
         step(index)
         commands.append(simulation.data.ctrl.copy())
+        claims.append(controller.claim.copy())
+        steering.append(controller.steering_to.copy())
+        vacancies.append(np.column_stack([controller.vacancy, controller.vacancy_hops]))
 
     simulation.control_step = recorded
     started = time.perf_counter()
-    simulation.run()
+    with threadpool_limits(1):
+        simulation.run()
     wall = time.perf_counter() - started
-    controller, radio = simulation.controller, simulation.radio.statistics
+    radio = simulation.radio.statistics
     return {
         "commands": np.array(commands),
         "qpos": simulation.data.qpos.copy(),
-        "claim": controller.claim.copy(),
+        "claims": np.array(claims),
         "pattern_of": controller.pattern_of.copy(),
-        "steering_to": controller.steering_to.copy(),
+        "steering": np.array(steering),
+        "vacancies": np.array(vacancies),
         "generations": np.array([controller.generations]),
         "radio": np.array([radio.sent, radio.lost, radio.delayed]),
     }, wall
@@ -78,7 +96,7 @@ def main() -> None:
     parser.add_argument("directory", type=Path)
     parser.add_argument("scenes", nargs="*", default=SCENES)
     parser.add_argument("--seconds", type=float, default=10.0, help="sim seconds per scene")
-    arguments = parser.parse_args()
+    arguments = parser.parse_intermixed_args()
     arguments.directory.mkdir(parents=True, exist_ok=True)
     failed = False
     for name in arguments.scenes:

@@ -24,6 +24,7 @@ unassigned.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,19 +50,6 @@ class NeighbourClaims:
     vacancies: NDArray | None = None  # (E, 2), the slot the sender vouches is free (NaN: none)
     vacancy_hops: NDArray[np.int64] | None = None  # (E,), hops from whoever checked it
 
-    def subset(self, rows: NDArray[np.int64]) -> NeighbourClaims:
-        """The claims heard on edges ``rows`` only, in that order."""
-        return NeighbourClaims(
-            self.receivers[rows],
-            self.senders[rows],
-            self.points[rows],
-            self.distances[rows],
-            self.positions[rows],
-            self.proposals[rows],
-            None if self.vacancies is None else self.vacancies[rows],
-            None if self.vacancy_hops is None else self.vacancy_hops[rows],
-        )
-
 
 @dataclass(frozen=True)
 class SlotIndex:
@@ -76,6 +64,172 @@ class SlotIndex:
     def of(cls, slots: NDArray) -> SlotIndex:
         tree = cKDTree(slots)
         return cls(slots, tree, 0.5 * _spacing(slots, tree))
+
+
+#: m between the planes on which a ``SlotBook`` lays its patterns: more than any distance
+#: within an arena, so that a robot finds every slot of its own pattern before another's.
+PLANE_SEPARATION = 1e7
+
+
+@dataclass(frozen=True)
+class SlotBook:
+    """Several patterns' slots in one table for one claim round over all of them: pattern
+    g's slots are rows ``starts[g]:starts[g] + sizes[g]`` of ``slots`` (m), claimed within
+    ``tolerances[g]`` (m). One KD-tree serves every pattern: pattern g's slots lie on the
+    plane z = g * ``PLANE_SEPARATION`` and a robot queries from its pattern's plane, so it
+    meets its own pattern's slots first, at the very distances a tree of that pattern alone
+    gives (the third coordinate adds an exact zero). A book of one pattern uses its tree."""
+
+    slots: NDArray  # (T, 2)
+    starts: NDArray[np.int64]  # (G,)
+    sizes: NDArray[np.int64]  # (G,), each at least 1
+    tolerances: NDArray  # (G,)
+    tree: cKDTree
+    width: int  # the largest pattern's slot count: a claim's key is row * width + slot
+    padded: NDArray | None  # (G, width, 2): each pattern's slots, then +inf (small books)
+
+    @classmethod
+    def of(cls, indices: Sequence[SlotIndex]) -> SlotBook:
+        """From the patterns' slot indices (none of them empty)."""
+        sizes = np.array([len(index.slots) for index in indices], dtype=np.int64)
+        tolerances = np.array([index.tolerance for index in indices])
+        if len(indices) == 1:
+            slots, tree = indices[0].slots, indices[0].tree
+        else:
+            slots = np.vstack([index.slots for index in indices])
+            planes = np.repeat(np.arange(len(indices)) * PLANE_SEPARATION, sizes)
+            tree = cKDTree(np.column_stack([slots, planes]))
+        starts = np.cumsum(sizes) - sizes
+        width = int(sizes.max())
+        padded = None
+        if width <= DENSE_WIDTH:
+            padded = np.full((len(sizes), width, 2), np.inf)
+            padded[
+                np.repeat(np.arange(len(sizes)), sizes),
+                np.arange(len(slots)) - np.repeat(starts, sizes),
+            ] = slots
+        return cls(slots, starts, sizes, tolerances, tree, width, padded)
+
+    def point(self, groups: NDArray[np.int64], slots: NDArray[np.int64]) -> NDArray:
+        """Where (m) slot ``slots[i]`` of pattern ``groups[i]`` is."""
+        return self.slots[self.starts[groups] + slots]
+
+    def match(
+        self, points: NDArray, groups: NDArray[np.int64]
+    ) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+        """Which ``points`` (m) lie within their pattern's tolerance of one of its slots,
+        and that slot for each of those (one tree query for all)."""
+        # the bound only prunes the search: a slot within the tolerance is found either way
+        bound = np.nextafter(self.tolerances.max(), np.inf)
+        gap, slot = self.tree.query(self._lift(points, groups), distance_upper_bound=bound)
+        same = gap <= self.tolerances[groups]
+        return same, np.asarray(slot, dtype=np.int64)[same] - self.starts[groups[same]]
+
+    def nearest(
+        self, points: NDArray, groups: NDArray[np.int64], k: NDArray[np.int64]
+    ) -> tuple[NDArray, NDArray[np.int64], NDArray[np.bool_]]:
+        """The ``k[i]`` slots of pattern ``groups[i]`` nearest ``points[i]``, nearest first:
+        distances (m) and slots (n, max k), and which columns count (the first ``k[i]``)."""
+        width = int(k.max(initial=1))
+        distance, slot = self.tree.query(self._lift(points, groups), k=width)
+        distance, slot = distance.reshape(len(points), width), slot.reshape(len(points), width)
+        valid = np.arange(width) < k[:, None]
+        return distance, slot - self.starts[groups][:, None], valid
+
+    def _lift(self, points: NDArray, groups: NDArray[np.int64]) -> NDArray:
+        if len(self.sizes) == 1:
+            return points
+        return np.column_stack([points, groups * PLANE_SEPARATION])
+
+
+#: Books whose largest pattern has at most this many slots search a table of each holder's
+#: distance to every slot of its pattern (R x width numbers: linear in the holders R, and
+#: one sort replaces several tree queries a round); larger ones query the KD-tree.
+DENSE_WIDTH = 64
+
+
+class _Nearby:
+    """The slots of each robot's pattern, nearest first, for the robots of one round at
+    ``mine`` (R, 2) m holding patterns ``groups`` of ``book``. Small books sort a table of
+    every distance once, computed as the KD-tree computes it (the root of dx^2 + dy^2, so
+    the same bits); large ones query the tree each time."""
+
+    def __init__(self, book: SlotBook, mine: NDArray, groups: NDArray[np.int64]) -> None:
+        self.book, self.mine, self.groups = book, mine, groups
+        self.table: tuple[NDArray, NDArray[np.int64]] | None = None
+        if book.padded is not None and len(mine):
+            offsets = mine[:, None, :] - book.padded[groups]  # (R, width, 2), -inf past the end
+            distance = np.sqrt(offsets[..., 0] ** 2 + offsets[..., 1] ** 2)
+            order = np.argsort(distance, axis=1, kind="stable")
+            self.table = np.take_along_axis(distance, order, axis=1), order
+
+    def nearest(
+        self, rows: NDArray[np.int64], k: NDArray[np.int64]
+    ) -> tuple[NDArray, NDArray[np.int64], NDArray[np.bool_]]:
+        """``SlotBook.nearest`` for the robots ``rows``."""
+        if self.table is None:
+            return self.book.nearest(self.mine[rows], self.groups[rows], k)
+        width = int(k.max(initial=1))
+        distance, slot = self.table[0][rows, :width], self.table[1][rows, :width]
+        return distance, slot, np.arange(width) < k[:, None]
+
+
+@dataclass(frozen=True)
+class ClaimRound:
+    """What one claim round gives each robot: its claim (slot of its pattern, ``UNCLAIMED``:
+    none), whom it proposes to swap with (-1: nobody), the vacancy it vouches for (m, NaN:
+    none) with its hops, and for a robot left unclaimed its nearest slot (Eq. 20, to steer
+    to without claiming it; ``UNCLAIMED`` for the others)."""
+
+    claims: NDArray[np.int64]
+    proposals: NDArray[np.int64]
+    vacancies: NDArray  # (R, 2)
+    vacancy_hops: NDArray[np.int64]
+    nearest: NDArray[np.int64]
+
+
+def claim_round(
+    positions: NDArray,
+    robots: NDArray[np.int64],
+    groups: NDArray[np.int64],
+    current: NDArray[np.int64],
+    book: SlotBook,
+    heard: NeighbourClaims,
+    previous: NDArray[np.int64],
+    steady: NDArray[np.bool_],
+    verify: float,
+    candidates: int = 12,
+    swap_gain: float = 0.05,
+) -> ClaimRound:
+    """``claim_slots`` then ``vouch_vacancies`` for the holders of every pattern in one
+    round: robot ``robots[r]`` holds pattern ``groups[r]`` of ``book``; each pattern's
+    holders see only the claims they heard, as if its round ran alone (the same result),
+    but the number of array operations does not grow with the number of patterns."""
+    hearing, nearby = _prepare(positions, robots, groups, book, heard)
+    claims, proposals = _claims(
+        positions, robots, current, nearby, hearing, previous, steady, verify, candidates, swap_gain
+    )
+    vacancies, hops = _vacancies(
+        positions, robots, claims, nearby, hearing, heard, verify, candidates
+    )
+    nearest = np.full(len(robots), UNCLAIMED, dtype=np.int64)
+    lost = np.flatnonzero(claims < 0)
+    if len(lost):
+        nearest[lost] = nearby.nearest(lost, np.ones(len(lost), dtype=np.int64))[1][:, 0]
+    return ClaimRound(claims, proposals, vacancies, hops, nearest)
+
+
+def _prepare(
+    positions: NDArray,
+    robots: NDArray[np.int64],
+    groups: NDArray[np.int64],
+    book: SlotBook,
+    heard: NeighbourClaims,
+) -> tuple[_Hearing, _Nearby]:
+    return (
+        _Hearing.of(heard, _rows(len(positions), robots), groups, book),
+        _Nearby(book, positions[robots], groups),
+    )
 
 
 def claim_slots(
@@ -108,52 +262,151 @@ def claim_slots(
     neighbour vouching for it (module docstring); a claim farther than that is kept only
     while a neighbour vouches for its slot; a robot with no slot to take is ``UNCLAIMED``.
     """
-    count = len(slots)
-    if count == 0 or len(robots) == 0:
+    if len(slots) == 0 or len(robots) == 0:
         none = np.full(len(robots), UNCLAIMED, dtype=np.int64)
         return none, none.copy()
-    index = index or SlotIndex.of(slots)
-    tree, tolerance = index.tree, index.tolerance
-    local = np.full(len(positions), -1, dtype=np.int64)
-    local[robots] = np.arange(len(robots))
-    mine = positions[robots]
-    vouched_keys = _vouched(heard, local, tree, tolerance)
-    heard = _on_slots(heard, local, tree, tolerance)
-    blocked_keys, claimed_keys = _blocked(positions, local, slots, heard)
-    held = (current >= 0) & (current < count)
-    held_slot = np.where(held, current, 0)
-    held_keys = np.arange(len(robots)) * count + held_slot
-    keep = held & ~_contains(blocked_keys, held_keys)
-    # a claim beyond what the robot can check holds only while a neighbour vouches for it
-    far = np.linalg.norm(mine - slots[held_slot], axis=1) > verify
-    keep &= ~far | _contains(vouched_keys, held_keys)
-    claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
-    moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
-    if moving.any():
-        claims[moving] = _next_claims(
-            mine,
-            np.flatnonzero(moving),
-            tree,
-            _Known(np.sort(claimed_keys), np.sort(blocked_keys), np.sort(vouched_keys), verify),
-            min(count, candidates),
-        )
+    book = SlotBook.of([index or SlotIndex.of(slots)])
+    groups = np.zeros(len(robots), dtype=np.int64)
+    hearing, nearby = _prepare(positions, robots, groups, book, heard)
     if previous is None:
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
-    if steady is not None:
-        keep = keep & steady
-    keys, seen = np.unique(claimed_keys, return_counts=True)
-    contested = keys[seen > 1]  # two neighbours claim it: never swap into it
-    return _swap(
-        positions, robots, local, claims, keep, previous, slots, heard, swap_gain, contested
+    return _claims(
+        positions,
+        robots,
+        current,
+        nearby,
+        hearing,
+        previous,
+        steady,
+        verify,
+        candidates,
+        swap_gain,
     )
 
 
 UNPROPOSED = -1
 
 
+def _rows(count: int, robots: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Each of ``count`` robots' row in ``robots`` (-1: not there)."""
+    rows = np.full(count, -1, dtype=np.int64)
+    rows[robots] = np.arange(len(robots))
+    return rows
+
+
+@dataclass(frozen=True)
+class _SlotClaims:
+    """The heard claims that fall on a slot of the receiver's pattern: edge k's receiver
+    ``receivers[k]`` (in row ``rows[k]`` of the round) heard ``senders[k]`` claim slot
+    ``slots[k]``."""
+
+    rows: NDArray[np.int64]
+    receivers: NDArray[np.int64]
+    senders: NDArray[np.int64]
+    slots: NDArray[np.int64]
+    distances: NDArray
+    positions: NDArray
+    proposals: NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class _Hearing:
+    """A round's heard claims on its holders' slots, and the vacancies vouched to them:
+    edge ``vouched_edges[k]`` (of the heard claims) told row ``vouched_rows[k]`` that slot
+    ``vouched_slots[k]`` is free."""
+
+    on: _SlotClaims
+    vouched_edges: NDArray[np.int64]
+    vouched_rows: NDArray[np.int64]
+    vouched_slots: NDArray[np.int64]
+
+    @classmethod
+    def of(
+        cls,
+        heard: NeighbourClaims,
+        rows: NDArray[np.int64],
+        groups: NDArray[np.int64],
+        book: SlotBook,
+    ) -> _Hearing:
+        receiving = rows[heard.receivers]
+        listening = receiving >= 0
+        claimed = np.flatnonzero(listening & _finite(heard.points))
+        told = np.zeros(0, dtype=np.int64)
+        points = heard.points[claimed]
+        if heard.vacancies is not None:  # claims and vacancies matched in one query
+            told = np.flatnonzero(listening & _finite(heard.vacancies))
+            points = np.concatenate([points, heard.vacancies[told]])
+        edges = np.concatenate([claimed, told])
+        same, slot = book.match(points, groups[receiving[edges]])
+        split = int(np.count_nonzero(same[: len(claimed)]))
+        edges = edges[same]
+        on, vouched = edges[:split], edges[split:]
+        return cls(
+            _SlotClaims(
+                receiving[on],
+                heard.receivers[on],
+                heard.senders[on],
+                slot[:split],
+                heard.distances[on],
+                heard.positions[on],
+                heard.proposals[on],
+            ),
+            vouched,
+            receiving[vouched],
+            slot[split:],
+        )
+
+
+def _finite(points: NDArray) -> NDArray[np.bool_]:
+    """Rows of ``points`` (n, 2) with both coordinates finite."""
+    return np.isfinite(points[:, 0]) & np.isfinite(points[:, 1])
+
+
+def _claims(
+    positions: NDArray,
+    robots: NDArray[np.int64],
+    current: NDArray[np.int64],
+    nearby: _Nearby,
+    hearing: _Hearing,
+    previous: NDArray[np.int64],
+    steady: NDArray[np.bool_] | None,
+    verify: float,
+    candidates: int,
+    swap_gain: float,
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The claim round of ``claim_slots``, for the holders of every pattern of a book."""
+    book, mine, groups = nearby.book, nearby.mine, nearby.groups
+    width = book.width
+    vouched_keys = hearing.vouched_rows * width + hearing.vouched_slots
+    blocked_keys, claimed_keys = _blocked(positions, groups, book, hearing.on)
+    held = (current >= 0) & (current < book.sizes[groups])
+    held_slot = np.where(held, current, 0)
+    held_keys = np.arange(len(robots)) * width + held_slot
+    keep = held & ~_contains(blocked_keys, held_keys)
+    # a claim beyond what the robot can check holds only while a neighbour vouches for it
+    far = np.linalg.norm(mine - book.point(groups, held_slot), axis=1) > verify
+    keep &= ~far | _contains(vouched_keys, held_keys)
+    claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
+    moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
+    if moving.any():
+        claims[moving] = _next_claims(
+            nearby,
+            np.flatnonzero(moving),
+            _Known(np.sort(claimed_keys), np.sort(blocked_keys), np.sort(vouched_keys), verify),
+            candidates,
+        )
+    if steady is not None:
+        keep = keep & steady
+    keys, seen = np.unique(claimed_keys, return_counts=True)
+    contested = keys[seen > 1]  # two neighbours claim it: never swap into it
+    return _swap(
+        positions, robots, groups, claims, keep, previous, book, hearing.on, swap_gain, contested
+    )
+
+
 @dataclass(frozen=True)
 class _Known:
-    """What a claim round knows, as sorted keys (local robot * S + slot): slots a heard
+    """What a claim round knows, as sorted keys (row * width + slot): slots a heard
     neighbour claims, claims from nearer, vacancies vouched for; and ``verify`` (m)."""
 
     claimed: NDArray[np.int64]
@@ -173,69 +426,55 @@ class _Known:
 
 
 def _next_claims(
-    mine: NDArray, rows: NDArray[np.int64], tree: cKDTree, known: _Known, k: int
+    nearby: _Nearby, rows: NDArray[np.int64], known: _Known, candidates: int
 ) -> NDArray[np.int64]:
-    """For the robots ``rows`` (of ``mine``): the nearest free slot (searching the ``k``
-    then ``4 k`` nearest, then any vacancy vouched for), else the nearest to dispute, else
-    ``UNCLAIMED``."""
-    best, distance = _nearest_allowed(mine, rows, tree, k, known.free)
-    count = tree.n
-    owner, slot = np.divmod(known.vouched, count)
-    local = np.full(len(mine), -1, dtype=np.int64)
-    local[rows] = np.arange(len(rows))
+    """For the robots ``rows`` (of ``nearby``): the nearest free slot (searching the
+    ``candidates`` then 4x as many nearest, then any vacancy vouched for), else the nearest
+    to dispute, else ``UNCLAIMED``."""
+    book, mine, held = nearby.book, nearby.mine, nearby.groups[rows]
+    k = np.minimum(book.sizes[held], candidates)
+    best, distance = _nearest_allowed(nearby, rows, k, known.free)
+    owner, slot = np.divmod(known.vouched, book.width)
+    local = _rows(len(mine), rows)
     usable = (local[owner] >= 0) & ~_contains(known.claimed, known.vouched, ordered=True)
     if usable.any():
         owner, slot = local[owner[usable]], slot[usable]
-        gap = np.linalg.norm(mine[rows[owner]] - tree.data[slot], axis=1)
+        gap = np.linalg.norm(mine[rows[owner]] - book.point(held[owner], slot), axis=1)
         order = np.lexsort((gap, owner))
         first = order[run_starts(owner[order])]
         nearer = gap[first] < distance[owner[first]]
         best[owner[first][nearer]] = slot[first][nearer]
     taken = best < 0  # nothing free it knows of: dispute one claimed from farther
     if taken.any():
-        best[taken], _ = _nearest_allowed(mine, rows[taken], tree, k, known.disputable)
+        best[taken], _ = _nearest_allowed(nearby, rows[taken], k[taken], known.disputable)
     return best
 
 
 def _nearest_allowed(
-    mine: NDArray, rows: NDArray[np.int64], tree: cKDTree, k: int, allowed
+    nearby: _Nearby, rows: NDArray[np.int64], k: NDArray[np.int64], allowed
 ) -> tuple[NDArray[np.int64], NDArray]:
-    """Each robot of ``rows``' nearest slot that ``allowed(keys, distances)`` admits among
-    its ``k`` nearest, then its ``4 k`` nearest (a bounded search: O(k) per robot); -1 and
-    inf where none is."""
-    best, distance = _first_allowed(mine, rows, tree, k, allowed)
-    crowded = best < 0
-    wider = min(tree.n, 4 * k)
-    if crowded.any() and wider > k:
-        best[crowded], distance[crowded] = _first_allowed(mine, rows[crowded], tree, wider, allowed)
+    """Each robot of ``rows``' nearest slot (of its pattern) that ``allowed(keys,
+    distances)`` admits among its ``k`` nearest, then its ``4 k`` nearest (a bounded search:
+    O(k) per robot); -1 and inf where none is."""
+    best, distance = _first_allowed(nearby, rows, k, allowed)
+    wider = np.minimum(nearby.book.sizes[nearby.groups[rows]], 4 * k)
+    crowded = (best < 0) & (wider > k)
+    if crowded.any():
+        best[crowded], distance[crowded] = _first_allowed(
+            nearby, rows[crowded], wider[crowded], allowed
+        )
     return best, distance
 
 
 def _first_allowed(
-    mine: NDArray, rows: NDArray[np.int64], tree: cKDTree, k: int, allowed
+    nearby: _Nearby, rows: NDArray[np.int64], k: NDArray[np.int64], allowed
 ) -> tuple[NDArray[np.int64], NDArray]:
-    distance, slot = tree.query(mine[rows], k=k)
-    distance, slot = distance.reshape(len(rows), k), slot.reshape(len(rows), k)
-    ok = allowed(rows[:, None] * tree.n + slot, distance)
+    distance, slot, valid = nearby.nearest(rows, k)
+    ok = allowed(rows[:, None] * nearby.book.width + slot, distance) & valid
     first = np.argmax(ok, axis=1)
     at = np.arange(len(rows))
     found = ok[at, first]
     return np.where(found, slot[at, first], -1), np.where(found, distance[at, first], np.inf)
-
-
-def _vouched(
-    heard: NeighbourClaims, local: NDArray[np.int64], tree: cKDTree, tolerance: float
-) -> NDArray[np.int64]:
-    """Keys (local robot * S + slot) of the slots neighbours vouched to this pattern's
-    holders as free."""
-    if heard.vacancies is None:
-        return np.zeros(0, dtype=np.int64)
-    told = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.vacancies), axis=1)
-    gap, slot = tree.query(
-        heard.vacancies[told], distance_upper_bound=np.nextafter(tolerance, np.inf)
-    )
-    same = gap <= tolerance
-    return local[heard.receivers[told][same]] * tree.n + np.asarray(slot, dtype=np.int64)[same]
 
 
 #: Hops a vacancy travels from the robot that checked it (then it is dropped: a vacancy that
@@ -258,110 +497,86 @@ def vouch_vacancies(
     from within ``verify`` (0 hops), else the nearest vacancy a neighbour vouched for that
     it hears nobody claim so and that travelled fewer than ``VACANCY_HOPS`` hops (one hop
     more). Returns the vacancies' positions (NaN: none) and hops."""
+    if len(slots) == 0 or len(robots) == 0:
+        return np.full((len(robots), 2), np.nan), np.zeros(len(robots), dtype=np.int64)
+    book = SlotBook.of([index or SlotIndex.of(slots)])
+    groups = np.zeros(len(robots), dtype=np.int64)
+    hearing, nearby = _prepare(positions, robots, groups, book, heard)
+    return _vacancies(positions, robots, claims, nearby, hearing, heard, verify, candidates)
+
+
+def _vacancies(
+    positions: NDArray,
+    robots: NDArray[np.int64],
+    claims: NDArray[np.int64],
+    nearby: _Nearby,
+    hearing: _Hearing,
+    heard: NeighbourClaims,
+    verify: float,
+    candidates: int,
+) -> tuple[NDArray, NDArray[np.int64]]:
+    """``vouch_vacancies`` for the holders of every pattern of a book."""
+    book, groups = nearby.book, nearby.groups
     points = np.full((len(robots), 2), np.nan)
     hops = np.zeros(len(robots), dtype=np.int64)
-    count = len(slots)
-    if count == 0 or len(robots) == 0:
-        return points, hops
-    index = index or SlotIndex.of(slots)
-    tree = index.tree
-    local = np.full(len(positions), -1, dtype=np.int64)
-    local[robots] = np.arange(len(robots))
-    on = _on_slots(heard, local, tree, index.tolerance)
+    width, on = book.width, hearing.on
     own = np.flatnonzero(claims >= 0)
     # a claim from farther than ``verify`` is a robot on its way, which the vacancy may yet
     # suit better: only claims from robots that can check the slot hide it
     near = on.distances <= verify
     claimed = np.sort(
-        np.concatenate(
-            [local[on.receivers[near]] * count + on.slots[near], own * count + claims[own]]
-        )
+        np.concatenate([on.rows[near] * width + on.slots[near], own * width + claims[own]])
     )
     known = _Known(claimed, claimed, np.zeros(0, dtype=np.int64), verify)
     rows = np.arange(len(robots))
-    best, _ = _nearest_allowed(positions[robots], rows, tree, min(count, candidates), known.free)
+    k = np.minimum(book.sizes[groups], candidates)
+    best, _ = _nearest_allowed(nearby, rows, k, known.free)
     found = best >= 0
-    points[found] = slots[best[found]]
-    if heard.vacancies is not None and heard.vacancy_hops is not None:
-        told = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.vacancies), axis=1)
-        told &= heard.vacancy_hops + 1 < VACANCY_HOPS
-        edges = np.flatnonzero(told)
-        gap, slot = tree.query(
-            heard.vacancies[edges], distance_upper_bound=np.nextafter(index.tolerance, np.inf)
-        )
-        same = gap <= index.tolerance
-        edges, slot = edges[same], np.asarray(slot, dtype=np.int64)[same]
-        owner = local[heard.receivers[edges]]
-        relay = ~found[owner] & ~_contains(claimed, owner * count + slot, ordered=True)
-        edges, slot, owner = edges[relay], slot[relay], owner[relay]
+    points[found] = book.point(groups[found], best[found])
+    if heard.vacancy_hops is not None and len(hearing.vouched_edges):
+        edges, owner = hearing.vouched_edges, hearing.vouched_rows
+        relay = heard.vacancy_hops[edges] + 1 < VACANCY_HOPS
+        relay &= ~found[owner]
+        relay &= ~_contains(claimed, owner * width + hearing.vouched_slots, ordered=True)
+        edges, owner, slot = edges[relay], owner[relay], hearing.vouched_slots[relay]
         if len(owner):
-            gap = np.linalg.norm(positions[robots[owner]] - slots[slot], axis=1)
+            gap = np.linalg.norm(positions[robots[owner]] - book.point(groups[owner], slot), axis=1)
             order = np.lexsort((gap, owner))
             first = order[run_starts(owner[order])]
-            points[owner[first]] = slots[slot[first]]
+            points[owner[first]] = book.point(groups[owner[first]], slot[first])
             hops[owner[first]] = heard.vacancy_hops[edges[first]] + 1
     return points, hops
-
-
-@dataclass(frozen=True)
-class _SlotClaims:
-    """The claims heard by this pattern's holders that fall on one of its slots: edge k's
-    receiver ``receivers[k]`` heard ``senders[k]`` claim slot ``slots[k]``."""
-
-    receivers: NDArray[np.int64]
-    senders: NDArray[np.int64]
-    slots: NDArray[np.int64]
-    distances: NDArray
-    positions: NDArray
-    proposals: NDArray[np.int64]
-
-
-def _on_slots(
-    heard: NeighbourClaims, local: NDArray[np.int64], tree: cKDTree, tolerance: float
-) -> _SlotClaims:
-    """The heard claims of this pattern's holders on its slots (one tree query for all)."""
-    claimed = (local[heard.receivers] >= 0) & np.all(np.isfinite(heard.points), axis=1)
-    # the bound only prunes the search: a slot within the tolerance is found either way
-    bound = np.nextafter(tolerance, np.inf)
-    gap, slot = tree.query(heard.points[claimed], distance_upper_bound=bound)
-    same = gap <= tolerance
-    rows = np.flatnonzero(claimed)[same]
-    return _SlotClaims(
-        heard.receivers[rows],
-        heard.senders[rows],
-        np.asarray(slot, dtype=np.int64)[same],
-        heard.distances[rows],
-        heard.positions[rows],
-        heard.proposals[rows],
-    )
 
 
 def _swap(
     positions: NDArray,
     robots: NDArray[np.int64],
-    local: NDArray[np.int64],
+    groups: NDArray[np.int64],
     claims: NDArray[np.int64],
     settled: NDArray[np.bool_],
     previous: NDArray[np.int64],
-    slots: NDArray,
+    book: SlotBook,
     heard: _SlotClaims,
     gain: float,
     contested: NDArray[np.int64],
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     proposals = np.full(len(robots), UNPROPOSED, dtype=np.int64)
-    if len(heard.receivers) == 0 or len(slots) < 2:
+    row = heard.rows
+    # a pattern of one slot has nothing to swap
+    keep = np.flatnonzero(settled[row] & (book.sizes[groups[row]] >= 2))
+    if len(keep) == 0:
         return claims, proposals
-    row = local[heard.receivers]
-    keep = np.flatnonzero(settled[row])
     receivers, senders, row = heard.receivers[keep], heard.senders[keep], row[keep]
     theirs, others, answers = heard.slots[keep], heard.positions[keep], heard.proposals[keep]
     ours = claims[row]
+    held = groups[row]
     here = positions[receivers]
-    before = _square(here - slots[ours]) + _square(others - slots[theirs])
-    after = _square(here - slots[theirs]) + _square(others - slots[ours])
+    our_slot, their_slot = book.point(held, ours), book.point(held, theirs)
+    before = _square(here - our_slot) + _square(others - their_slot)
+    after = _square(here - their_slot) + _square(others - our_slot)
     profit = before - after
     worth = (profit > gain) & (theirs != ours)
-    worth &= ~_contains(contested, row * len(slots) + theirs)
+    worth &= ~_contains(contested, row * book.width + theirs)
     if not worth.any():
         return claims, proposals
     row, senders, theirs, profit, answers, receivers = (
@@ -390,15 +605,15 @@ def _square(offsets: NDArray) -> NDArray:
 
 
 def _blocked(
-    positions: NDArray, local: NDArray[np.int64], slots: NDArray, heard: _SlotClaims
+    positions: NDArray, groups: NDArray[np.int64], book: SlotBook, heard: _SlotClaims
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Keys (local robot * S + slot) of the slots a nearer neighbour claims, and of the
-    slots any neighbour claims."""
+    """Keys (row * width + slot) of the slots a nearer neighbour claims, and of the slots
+    any neighbour claims."""
     receivers, slot = heard.receivers, heard.slots
     theirs, senders = heard.distances, heard.senders
-    ours = np.linalg.norm(positions[receivers] - slots[slot], axis=1)
+    ours = np.linalg.norm(positions[receivers] - book.point(groups[heard.rows], slot), axis=1)
     nearer = (theirs < ours) | ((theirs == ours) & (senders < receivers))
-    keys = local[receivers] * len(slots) + slot
+    keys = heard.rows * book.width + slot
     return keys[nearer], keys
 
 

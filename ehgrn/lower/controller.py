@@ -19,9 +19,9 @@ from scipy.optimize import linear_sum_assignment
 from ehgrn.lower.claims import (
     UNCLAIMED,
     NeighbourClaims,
+    SlotBook,
     SlotIndex,
-    claim_slots,
-    vouch_vacancies,
+    claim_round,
 )
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
@@ -178,6 +178,7 @@ class SwarmController:
         self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
         self._slot_indices: dict[int, SlotIndex] = {}  # by pattern id, built on first use
         self._slot_table_cache: tuple | None = None  # see _slot_table
+        self._slot_book_cache: tuple | None = None  # see _slot_book
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
         self.pattern_leader: dict[int, int] = {}
         self._next_pattern = 0
@@ -497,68 +498,83 @@ class SwarmController:
         self.steering_to[:] = np.nan
         holding = (self.pattern_of >= 0) & sensing.active
         rule = self.settings.slot_rule
-        heard = self._heard_claims() if rule == "claims" else None
         self.vacancy[:] = np.nan
-        if heard is not None:
-            # each pattern's claim round sees only the claims its own holders heard
-            listening = holding[heard.receivers]
-            heard_by = dict(_groups(self.pattern_of[heard.receivers], listening))
+        if rule == "claims":
+            self._claim_all(sensing.positions, holding)
+        else:
+            self._assign_centrally(sensing.positions, holding, rule)
+        self._follow_organisers(sensing)
+
+    def _assign_centrally(self, positions: NDArray, holding: NDArray[np.bool_], rule: str) -> None:
+        """The comparison rules, pattern by pattern: "assignment" (one central solve over a
+        pattern's holders) or "nearest" (Eq. 20)."""
         for index, group in _groups(self.pattern_of, holding):
             slots = self._slot_index(int(index)).slots
             if len(slots) == 0:
                 continue
-            if rule == "claims":
-                heard_here = heard.subset(heard_by.get(index, _NO_ROWS))
-                verify = self._verify_range()
-                pattern_before, claim_before = self._held_before
-                steady = (pattern_before[group] == index) & (
-                    claim_before[group] == self.claim[group]
-                )
-                claims, self.swap_with[group] = claim_slots(
-                    sensing.positions,
-                    group,
-                    self.claim[group],
-                    slots,
-                    heard_here,
-                    self.swap_with[group],
-                    steady,
-                    index=self._slot_index(index),
-                    verify=verify,
-                )
-                self.vacancy[group], self.vacancy_hops[group] = vouch_vacancies(
-                    sensing.positions,
-                    group,
-                    claims,
-                    slots,
-                    heard_here,
-                    verify,
-                    index=self._slot_index(index),
-                )
-            elif rule == "assignment":
-                claims = _central_assignment(sensing.positions[group], slots)
+            if rule == "assignment":
+                claims = _central_assignment(positions[group], slots)
             else:
-                _, claims = self._slot_index(index).tree.query(sensing.positions[group])
+                _, claims = self._slot_index(index).tree.query(positions[group])
             self.claim[group] = claims
             given = claims >= 0
             self.steering_to[group[given]] = slots[claims[given]]
-            if rule == "claims":
-                self._steer_unclaimed(sensing.positions, group[~given], int(index))
             self.claim_distance[group] = np.linalg.norm(
-                sensing.positions[group] - slots[np.maximum(claims, 0)], axis=1
+                positions[group] - slots[np.maximum(claims, 0)], axis=1
             )
-        self._follow_organisers(sensing)
+
+    def _claim_all(self, positions: NDArray, holding: NDArray[np.bool_]) -> None:
+        """One claim round over the holders of every pattern copy at once
+        (``claims.claim_round``); a robot left without a claim steers to its nearest slot
+        (Eq. 20) without claiming it, so it stays by the pattern until it learns of a free
+        slot. Holders of a copy without slots keep their state."""
+        robots = np.flatnonzero(holding)
+        held = self.pattern_of[robots]
+        ids, book = self._slot_book(np.unique(held))
+        if book is None:
+            return
+        groups = np.minimum(np.searchsorted(ids, held), len(ids) - 1)
+        member = ids[groups] == held
+        robots, groups, held = robots[member], groups[member], held[member]
+        pattern_before, claim_before = self._held_before
+        steady = (pattern_before[robots] == held) & (claim_before[robots] == self.claim[robots])
+        result = claim_round(
+            positions,
+            robots,
+            groups,
+            self.claim[robots],
+            book,
+            self._heard_claims(),
+            self.swap_with[robots],
+            steady,
+            self._verify_range(),
+        )
+        claims = result.claims
+        self.claim[robots], self.swap_with[robots] = claims, result.proposals
+        self.vacancy[robots], self.vacancy_hops[robots] = result.vacancies, result.vacancy_hops
+        given = claims >= 0
+        self.steering_to[robots[given]] = book.point(groups[given], claims[given])
+        lost = ~given
+        self.steering_to[robots[lost]] = book.point(groups[lost], result.nearest[lost])
+        self.claim_distance[robots] = np.linalg.norm(
+            positions[robots] - book.point(groups, np.maximum(claims, 0)), axis=1
+        )
+
+    def _slot_book(self, ids: NDArray[np.int64]) -> tuple[NDArray[np.int64], SlotBook | None]:
+        """The pattern copies among ``ids`` (ascending) that have slots, and their slots in
+        one book (None: no slots at all), rebuilt only when the set of copies changed."""
+        key = tuple(ids.tolist())
+        if self._slot_book_cache is None or self._slot_book_cache[0] != key:
+            indices = {index: self._slot_index(index) for index in key}
+            kept = [index for index in key if len(indices[index].slots)]
+            book = SlotBook.of([indices[index] for index in kept]) if kept else None
+            self._slot_book_cache = (key, (np.array(kept, dtype=np.int64), book))
+        return self._slot_book_cache[1]
 
     def _verify_range(self) -> float:
         """m: a robot on a slot this near is heard (radio range less r_n, at least r_n)."""
         reach = self.settings.neighbourhood_radius
         return max(self.settings.comm_range - reach, reach)
-
-    def _steer_unclaimed(self, positions: NDArray, robots: NDArray[np.int64], pattern: int) -> None:
-        """A robot left without a claim steers to its nearest slot (Eq. 20) without claiming
-        it, so it stays by the pattern until it learns of a free slot."""
-        if len(robots):
-            _, nearest = self._slot_index(pattern).tree.query(positions[robots])
-            self.steering_to[robots] = self._slot_index(pattern).slots[nearest]
 
     def _heard_claims(self) -> NeighbourClaims:
         memory = self.memory
@@ -603,9 +619,6 @@ class SwarmController:
         observers = np.concatenate([robots.observers, obstacles.observers[near]])
         sources = np.vstack([robots.positions, obstacles.positions[near]])
         return diffusion(positions, observers, sources)
-
-
-_NO_ROWS = np.zeros(0, dtype=np.int64)
 
 
 def _groups(keys: NDArray[np.int64], where: NDArray[np.bool_]):
