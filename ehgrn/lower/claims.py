@@ -337,7 +337,12 @@ class _Hearing:
             told = np.flatnonzero(listening & _finite(heard.vacancies))
             points = np.concatenate([points, heard.vacancies[told]])
         edges = np.concatenate([claimed, told])
-        same, slot = book.match(points, groups[receiving[edges]])
+        # a sender's claim (and vacancy) reaches all its neighbours: one source per message
+        sources = heard.senders[edges]
+        sources[len(claimed) :] += len(rows)
+        same, slot = _match_once_per_source(
+            book, points, groups[receiving[edges]], sources, 2 * len(rows)
+        )
         split = int(np.count_nonzero(same[: len(claimed)]))
         edges = edges[same]
         on, vouched = edges[:split], edges[split:]
@@ -355,6 +360,31 @@ class _Hearing:
             receiving[vouched],
             slot[split:],
         )
+
+
+def _match_once_per_source(
+    book: SlotBook,
+    points: NDArray,
+    groups: NDArray[np.int64],
+    sources: NDArray[np.int64],
+    count: int,
+) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+    """``book.match(points, groups)`` where most points repeat their source's (``sources``
+    below ``count``): one point per source is matched, then only the points that differ
+    from their source's in position or pattern (the same answers: a match depends on the
+    point and the pattern alone)."""
+    picked = np.full(count, -1, dtype=np.int64)
+    picked[sources] = np.arange(len(sources))  # any one of each source's points
+    first = picked[sources]
+    repeat = (groups[first] == groups) & np.all(points[first] == points, axis=1)
+    repeat[first] = False  # the picked points themselves are matched directly
+    direct = np.flatnonzero(~repeat)
+    found, slot = book.match(points[direct], groups[direct])
+    slots = np.full(len(points), -1, dtype=np.int64)
+    slots[direct[found]] = slot
+    slots[repeat] = slots[first[repeat]]
+    same = slots >= 0
+    return same, slots[same]
 
 
 def _finite(points: NDArray) -> NDArray[np.bool_]:
@@ -377,28 +407,28 @@ def _claims(
     """The claim round of ``claim_slots``, for the holders of every pattern of a book."""
     book, mine, groups = nearby.book, nearby.mine, nearby.groups
     width = book.width
-    vouched_keys = hearing.vouched_rows * width + hearing.vouched_slots
-    blocked_keys, claimed_keys = _blocked(positions, groups, book, hearing.on)
+    vouched = np.sort(hearing.vouched_rows * width + hearing.vouched_slots)
+    blocked, claimed = (np.sort(keys) for keys in _blocked(positions, groups, book, hearing.on))
     held = (current >= 0) & (current < book.sizes[groups])
     held_slot = np.where(held, current, 0)
     held_keys = np.arange(len(robots)) * width + held_slot
-    keep = held & ~_contains(blocked_keys, held_keys)
+    keep = held & ~_contains(blocked, held_keys, ordered=True)
     # a claim beyond what the robot can check holds only while a neighbour vouches for it
     far = np.linalg.norm(mine - book.point(groups, held_slot), axis=1) > verify
-    keep &= ~far | _contains(vouched_keys, held_keys)
+    keep &= ~far | _contains(vouched, held_keys, ordered=True)
     claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
     moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
     if moving.any():
         claims[moving] = _next_claims(
             nearby,
             np.flatnonzero(moving),
-            _Known(np.sort(claimed_keys), np.sort(blocked_keys), np.sort(vouched_keys), verify),
+            _Known(claimed, blocked, vouched, verify),
             candidates,
         )
     if steady is not None:
         keep = keep & steady
-    keys, seen = np.unique(claimed_keys, return_counts=True)
-    contested = keys[seen > 1]  # two neighbours claim it: never swap into it
+    # two neighbours claim it: never swap into it (sorted, as the claims are)
+    contested = claimed[1:][claimed[1:] == claimed[:-1]]
     return _swap(
         positions, robots, groups, claims, keep, previous, book, hearing.on, swap_gain, contested
     )
@@ -576,7 +606,7 @@ def _swap(
     after = _square(here - their_slot) + _square(others - our_slot)
     profit = before - after
     worth = (profit > gain) & (theirs != ours)
-    worth &= ~_contains(contested, row * book.width + theirs)
+    worth &= ~_contains(contested, row * book.width + theirs, ordered=True)
     if not worth.any():
         return claims, proposals
     row, senders, theirs, profit, answers, receivers = (
