@@ -161,7 +161,7 @@ class _Nearby:
             offsets = mine[:, None, :] - book.padded[groups]  # (R, width, 2), -inf past the end
             distance = np.sqrt(offsets[..., 0] ** 2 + offsets[..., 1] ** 2)
             order = np.argsort(distance, axis=1, kind="stable")
-            self.table = np.take_along_axis(distance, order, axis=1), order
+            self.table = distance[np.arange(len(mine))[:, None], order], order
 
     def nearest(
         self, rows: NDArray[np.int64], k: NDArray[np.int64]
@@ -213,7 +213,7 @@ def claim_round(
         positions, robots, claims, nearby, hearing, heard, verify, candidates
     )
     nearest = np.full(len(robots), UNCLAIMED, dtype=np.int64)
-    lost = np.flatnonzero(claims < 0)
+    lost = _where(claims < 0)
     if len(lost):
         nearest[lost] = nearby.nearest(lost, np.ones(len(lost), dtype=np.int64))[1][:, 0]
     return ClaimRound(claims, proposals, vacancies, hops, nearest)
@@ -330,11 +330,11 @@ class _Hearing:
     ) -> _Hearing:
         receiving = rows[heard.receivers]
         listening = receiving >= 0
-        claimed = np.flatnonzero(listening & _finite(heard.points))
+        claimed = _where(listening & _finite(heard.points))
         told = np.zeros(0, dtype=np.int64)
         points = heard.points[claimed]
         if heard.vacancies is not None:  # claims and vacancies matched in one query
-            told = np.flatnonzero(listening & _finite(heard.vacancies))
+            told = _where(listening & _finite(heard.vacancies))
             points = np.concatenate([points, heard.vacancies[told]])
         edges = np.concatenate([claimed, told])
         # a sender's claim (and vacancy) reaches all its neighbours: one source per message
@@ -376,15 +376,31 @@ def _match_once_per_source(
     picked = np.full(count, -1, dtype=np.int64)
     picked[sources] = np.arange(len(sources))  # any one of each source's points
     first = picked[sources]
-    repeat = (groups[first] == groups) & np.all(points[first] == points, axis=1)
+    repeat = (groups[first] == groups) & _same_rows(points[first], points)
     repeat[first] = False  # the picked points themselves are matched directly
-    direct = np.flatnonzero(~repeat)
+    direct = _where(~repeat)
     found, slot = book.match(points[direct], groups[direct])
     slots = np.full(len(points), -1, dtype=np.int64)
     slots[direct[found]] = slot
     slots[repeat] = slots[first[repeat]]
     same = slots >= 0
     return same, slots[same]
+
+
+def _same_rows(one: NDArray, other: NDArray) -> NDArray[np.bool_]:
+    """Rows of two (n, 2) arrays that are equal in both coordinates."""
+    return (one[:, 0] == other[:, 0]) & (one[:, 1] == other[:, 1])
+
+
+def _length(offsets: NDArray) -> NDArray:
+    """Each row's Euclidean length (m): what ``np.linalg.norm(offsets, axis=1)`` computes,
+    without its checks (this runs a few times every round)."""
+    return np.sqrt(np.add.reduce(offsets * offsets, axis=1))
+
+
+def _where(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """``np.flatnonzero`` of a 1-D mask."""
+    return mask.nonzero()[0]
 
 
 def _finite(points: NDArray) -> NDArray[np.bool_]:
@@ -414,14 +430,14 @@ def _claims(
     held_keys = np.arange(len(robots)) * width + held_slot
     keep = held & ~_contains(blocked, held_keys, ordered=True)
     # a claim beyond what the robot can check holds only while a neighbour vouches for it
-    far = np.linalg.norm(mine - book.point(groups, held_slot), axis=1) > verify
+    far = _length(mine - book.point(groups, held_slot)) > verify
     keep &= ~far | _contains(vouched, held_keys, ordered=True)
     claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
     moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
     if moving.any():
         claims[moving] = _next_claims(
             nearby,
-            np.flatnonzero(moving),
+            _where(moving),
             _Known(claimed, blocked, vouched, verify),
             candidates,
         )
@@ -469,7 +485,7 @@ def _next_claims(
     usable = (local[owner] >= 0) & ~_contains(known.claimed, known.vouched, ordered=True)
     if usable.any():
         owner, slot = local[owner[usable]], slot[usable]
-        gap = np.linalg.norm(mine[rows[owner]] - book.point(held[owner], slot), axis=1)
+        gap = _length(mine[rows[owner]] - book.point(held[owner], slot))
         order = np.lexsort((gap, owner))
         first = order[run_starts(owner[order])]
         nearer = gap[first] < distance[owner[first]]
@@ -486,8 +502,12 @@ def _nearest_allowed(
     """Each robot of ``rows``' nearest slot (of its pattern) that ``allowed(keys,
     distances)`` admits among its ``k`` nearest, then its ``4 k`` nearest (a bounded search:
     O(k) per robot); -1 and inf where none is."""
-    best, distance = _first_allowed(nearby, rows, k, allowed)
     wider = np.minimum(nearby.book.sizes[nearby.groups[rows]], 4 * k)
+    if nearby.table is not None:
+        # one pass over the table's first ``wider`` columns, nearest first, finds what the
+        # two passes find: the first allowed slot lies among the first ``k`` if any does
+        return _first_allowed(nearby, rows, wider, allowed)
+    best, distance = _first_allowed(nearby, rows, k, allowed)
     crowded = (best < 0) & (wider > k)
     if crowded.any():
         best[crowded], distance[crowded] = _first_allowed(
@@ -550,7 +570,7 @@ def _vacancies(
     points = np.full((len(robots), 2), np.nan)
     hops = np.zeros(len(robots), dtype=np.int64)
     width, on = book.width, hearing.on
-    own = np.flatnonzero(claims >= 0)
+    own = _where(claims >= 0)
     # a claim from farther than ``verify`` is a robot on its way, which the vacancy may yet
     # suit better: only claims from robots that can check the slot hide it
     near = on.distances <= verify
@@ -570,7 +590,7 @@ def _vacancies(
         relay &= ~_contains(claimed, owner * width + hearing.vouched_slots, ordered=True)
         edges, owner, slot = edges[relay], owner[relay], hearing.vouched_slots[relay]
         if len(owner):
-            gap = np.linalg.norm(positions[robots[owner]] - book.point(groups[owner], slot), axis=1)
+            gap = _length(positions[robots[owner]] - book.point(groups[owner], slot))
             order = np.lexsort((gap, owner))
             first = order[run_starts(owner[order])]
             points[owner[first]] = book.point(groups[owner[first]], slot[first])
@@ -593,7 +613,7 @@ def _swap(
     proposals = np.full(len(robots), UNPROPOSED, dtype=np.int64)
     row = heard.rows
     # a pattern of one slot has nothing to swap
-    keep = np.flatnonzero(settled[row] & (book.sizes[groups[row]] >= 2))
+    keep = _where(settled[row] & (book.sizes[groups[row]] >= 2))
     if len(keep) == 0:
         return claims, proposals
     receivers, senders, row = heard.receivers[keep], heard.senders[keep], row[keep]
@@ -641,7 +661,7 @@ def _blocked(
     any neighbour claims."""
     receivers, slot = heard.receivers, heard.slots
     theirs, senders = heard.distances, heard.senders
-    ours = np.linalg.norm(positions[receivers] - book.point(groups[heard.rows], slot), axis=1)
+    ours = _length(positions[receivers] - book.point(groups[heard.rows], slot))
     nearer = (theirs < ours) | ((theirs == ours) & (senders < receivers))
     keys = heard.rows * book.width + slot
     return keys[nearer], keys

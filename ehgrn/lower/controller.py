@@ -179,6 +179,7 @@ class SwarmController:
         self._slot_indices: dict[int, SlotIndex] = {}  # by pattern id, built on first use
         self._slot_table_cache: tuple | None = None  # see _slot_table
         self._slot_book_cache: tuple | None = None  # see _slot_book
+        self._versions_cache: tuple | None = None  # see _versions
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
         self.pattern_leader: dict[int, int] = {}
         self._next_pattern = 0
@@ -253,12 +254,7 @@ class SwarmController:
             return
         offered = inbox.fields["pattern"]
         # a version still in flight after every robot moved past it is outdated: dropped
-        ids = np.fromiter(self.patterns, dtype=np.int64, count=len(self.patterns))
-        order = np.argsort(ids)
-        ids = ids[order]
-        leaders_of = np.fromiter(
-            (self.pattern_leader[int(i)] for i in ids), dtype=np.int64, count=len(ids)
-        )
+        ids, leaders_of = self._versions()
         where = np.minimum(np.searchsorted(ids, offered), max(len(ids) - 1, 0))
         known = (ids[where] == offered) if len(ids) else np.zeros(len(offered), dtype=bool)
         heard = known & active[inbox.receivers]
@@ -271,6 +267,16 @@ class SwarmController:
         receivers, offered, stamps = receivers[best], offered[best], stamps[best]
         newer = stamps > self.pattern_stamp[receivers]
         self._hold(receivers[newer], offered[newer], stamps[newer])
+
+    def _versions(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """The pattern copies' ids (ascending) and their leaders, rebuilt only when the set
+        of copies changed."""
+        key = tuple(self.patterns)
+        if self._versions_cache is None or self._versions_cache[0] != key:
+            ids = np.array(sorted(key), dtype=np.int64)
+            leaders = np.array([self.pattern_leader[int(i)] for i in ids], dtype=np.int64)
+            self._versions_cache = (key, (ids, leaders))
+        return self._versions_cache[1]
 
     def _hold(self, robots: NDArray[np.int64], patterns: NDArray[np.int64], stamps) -> None:
         """``robots`` take pattern copies ``patterns``; a robot keeps its claim until then,
