@@ -6,7 +6,15 @@ claims each robot heard written out edge by edge.
 
 import numpy as np
 
-from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotIndex, claim_slots
+from ehgrn.lower.claims import (
+    UNCLAIMED,
+    NeighbourClaims,
+    SlotBook,
+    SlotIndex,
+    claim_round,
+    claim_slots,
+    vouch_vacancies,
+)
 
 
 def _heard(positions, *edges):
@@ -284,3 +292,77 @@ def test_a_slot_two_neighbours_claim_is_never_swapped_into():
     assert proposals.tolist() == [-1, 2]
     _, proposals = _claim(positions, [0, 1], [2, 0], slots, *edges, (1, 3, slots[1], -1))
     assert proposals.tolist() == [-1, -1]
+
+
+def _three_patterns(rng, sizes):
+    """Three patterns' rings of ``sizes`` slots 0.5 m apart, their centres 2 m from one
+    another (they overlap), with three robots more than slots about each; every robot hears
+    the robots within 3 m (their claims, a random proposal and vacancy), whichever pattern
+    they hold."""
+    rings, robots_at, groups = [], [], []
+    for group, size in enumerate(sizes):
+        radius = 0.5 * size / (2 * np.pi)
+        angles = np.linspace(0, 2 * np.pi, size, endpoint=False)
+        ring = [2.0 * group, 0.0] + radius * np.column_stack([np.cos(angles), np.sin(angles)])
+        rings.append(ring)
+        # three robots more than slots, one of them 4 m out
+        around = ring[np.arange(size + 3) % size] + rng.normal(0, 0.4, (size + 3, 2))
+        around[-1] += 4.0
+        robots_at.append(around)
+        groups.append(np.full(size + 3, group))
+    positions, groups = np.vstack(robots_at), np.concatenate(groups)
+    count = len(positions)
+    slot = (rng.random(count) * np.array(sizes)[groups]).astype(np.int64)
+    current = np.where(rng.random(count) < 0.7, slot, UNCLAIMED)
+    gaps = np.linalg.norm(positions[:, None] - positions[None], axis=2)
+    receivers, senders = np.nonzero((gaps < 3.0) & (gaps > 0))
+    held = current[senders]
+    points = np.array(
+        [
+            rings[groups[s]][c] if c >= 0 else [np.nan, np.nan]
+            for s, c in zip(senders, held, strict=True)
+        ]
+    )
+    vacancies = np.where(rng.random((len(senders), 1)) < 0.3, points[::-1], np.nan)
+    heard = NeighbourClaims(
+        receivers,
+        senders,
+        points,
+        np.linalg.norm(positions[senders] - points, axis=1),
+        positions[senders],
+        np.where(rng.random(len(senders)) < 0.5, receivers, -1),
+        vacancies,
+        rng.integers(0, 9, len(senders)),
+    )
+    previous = rng.integers(-1, count, count)
+    return positions, rings, groups, current, heard, previous, rng.random(count) < 0.8
+
+
+def test_one_round_over_several_patterns_gives_each_what_its_own_round_gives():
+    rng = np.random.default_rng(3)
+    for sizes in ((12, 1, 30), (20, 7, 90)):  # a small book (a table), a large one (a tree)
+        positions, rings, groups, current, heard, previous, steady = _three_patterns(rng, sizes)
+        robots = np.arange(len(positions))
+        book = SlotBook.of([SlotIndex.of(ring) for ring in rings])
+        batch = claim_round(
+            positions, robots, groups, current, book, heard, previous, steady, verify=2.0
+        )
+        for group, ring in enumerate(rings):
+            mine = np.flatnonzero(groups == group)
+            edges = np.flatnonzero(groups[heard.receivers] == group)
+            own = NeighbourClaims(*(None if f is None else f[edges] for f in vars(heard).values()))
+            claims, proposals = claim_slots(
+                positions, mine, current[mine], ring, own, previous[mine], steady[mine], verify=2.0
+            )
+            vacancies, hops = vouch_vacancies(positions, mine, claims, ring, own, 2.0)
+            assert batch.claims[mine].tolist() == claims.tolist()
+            assert batch.proposals[mine].tolist() == proposals.tolist()
+            np.testing.assert_array_equal(batch.vacancies[mine], vacancies)
+            assert batch.vacancy_hops[mine].tolist() == hops.tolist()
+            lost = claims < 0
+            _, nearest = SlotIndex.of(ring).tree.query(positions[mine[lost]])
+            assert batch.nearest[mine[lost]].tolist() == np.atleast_1d(nearest).tolist()
+            assert (batch.nearest[mine[~lost]] == UNCLAIMED).all()
+        assert (batch.claims >= 0).sum() > len(robots) // 2  # the case is not vacuous
+        assert (batch.proposals >= 0).any() and np.isfinite(batch.vacancies).any()
+        assert (batch.claims < 0).any()
