@@ -423,8 +423,14 @@ def _claims(
     """The claim round of ``claim_slots``, for the holders of every pattern of a book."""
     book, mine, groups = nearby.book, nearby.mine, nearby.groups
     width = book.width
-    vouched = np.sort(hearing.vouched_rows * width + hearing.vouched_slots)
-    blocked, claimed = (np.sort(keys) for keys in _blocked(positions, groups, book, hearing.on))
+    # keys come in row order (the heard edges are sorted by receiver): a merge sort of such
+    # runs is several times faster than the default sort, and sorts to the same keys
+    vouched = np.sort(hearing.vouched_rows * width + hearing.vouched_slots, kind="stable")
+    on = hearing.on
+    here = positions[on.receivers]  # each edge's receiver, and the slot it heard claimed
+    their_points = book.point(groups[on.rows], on.slots)
+    to_theirs = here - their_points
+    blocked, claimed = (np.sort(keys, kind="stable") for keys in _blocked(on, to_theirs, width))
     held = (current >= 0) & (current < book.sizes[groups])
     held_slot = np.where(held, current, 0)
     held_keys = np.arange(len(robots)) * width + held_slot
@@ -446,7 +452,15 @@ def _claims(
     # two neighbours claim it: never swap into it (sorted, as the claims are)
     contested = claimed[1:][claimed[1:] == claimed[:-1]]
     return _swap(
-        positions, robots, groups, claims, keep, previous, book, hearing.on, swap_gain, contested
+        (here, their_points, to_theirs),
+        groups,
+        claims,
+        keep,
+        previous,
+        book,
+        on,
+        swap_gain,
+        contested,
     )
 
 
@@ -575,7 +589,8 @@ def _vacancies(
     # suit better: only claims from robots that can check the slot hide it
     near = on.distances <= verify
     claimed = np.sort(
-        np.concatenate([on.rows[near] * width + on.slots[near], own * width + claims[own]])
+        np.concatenate([on.rows[near] * width + on.slots[near], own * width + claims[own]]),
+        kind="stable",
     )
     known = _Known(claimed, claimed, np.zeros(0, dtype=np.int64), verify)
     rows = np.arange(len(robots))
@@ -599,8 +614,7 @@ def _vacancies(
 
 
 def _swap(
-    positions: NDArray,
-    robots: NDArray[np.int64],
+    edges: tuple[NDArray, NDArray, NDArray],
     groups: NDArray[np.int64],
     claims: NDArray[np.int64],
     settled: NDArray[np.bool_],
@@ -610,7 +624,9 @@ def _swap(
     gain: float,
     contested: NDArray[np.int64],
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    proposals = np.full(len(robots), UNPROPOSED, dtype=np.int64)
+    """Swaps agreed and proposed (``claim_slots``); ``edges``: per heard edge the receiver's
+    position, the claimed slot's and the offset between them (m)."""
+    proposals = np.full(len(claims), UNPROPOSED, dtype=np.int64)
     row = heard.rows
     # a pattern of one slot has nothing to swap
     keep = _where(settled[row] & (book.sizes[groups[row]] >= 2))
@@ -619,11 +635,10 @@ def _swap(
     receivers, senders, row = heard.receivers[keep], heard.senders[keep], row[keep]
     theirs, others, answers = heard.slots[keep], heard.positions[keep], heard.proposals[keep]
     ours = claims[row]
-    held = groups[row]
-    here = positions[receivers]
-    our_slot, their_slot = book.point(held, ours), book.point(held, theirs)
+    here, their_slot, to_theirs = (column[keep] for column in edges)
+    our_slot = book.point(groups, np.maximum(claims, 0))[row]
     before = _square(here - our_slot) + _square(others - their_slot)
-    after = _square(here - their_slot) + _square(others - our_slot)
+    after = _square(to_theirs) + _square(others - our_slot)
     profit = before - after
     worth = (profit > gain) & (theirs != ours)
     worth &= ~_contains(contested, row * book.width + theirs, ordered=True)
@@ -655,15 +670,15 @@ def _square(offsets: NDArray) -> NDArray:
 
 
 def _blocked(
-    positions: NDArray, groups: NDArray[np.int64], book: SlotBook, heard: _SlotClaims
+    heard: _SlotClaims, to_theirs: NDArray, width: int
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Keys (row * width + slot) of the slots a nearer neighbour claims, and of the slots
-    any neighbour claims."""
+    any neighbour claims; ``to_theirs``: each receiver's offset to the slot it heard (m)."""
     receivers, slot = heard.receivers, heard.slots
     theirs, senders = heard.distances, heard.senders
-    ours = _length(positions[receivers] - book.point(groups[heard.rows], slot))
+    ours = _length(to_theirs)
     nearer = (theirs < ours) | ((theirs == ours) & (senders < receivers))
-    keys = heard.rows * book.width + slot
+    keys = heard.rows * width + slot
     return keys[nearer], keys
 
 

@@ -12,6 +12,7 @@ Neighbour queries use a KD-tree: no N x N array.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import chain
 
 import numpy as np
 from numpy.typing import NDArray
@@ -70,7 +71,7 @@ class Sensors:
             return Detections.none(0)
         hits = tree.query_ball_point(objects, reach)
         items = np.repeat(np.arange(len(objects)), [len(h) for h in hits])
-        observers = np.fromiter((i for h in hits for i in h), dtype=np.int64, count=len(items))
+        observers = np.fromiter(chain.from_iterable(hits), dtype=np.int64, count=len(items))
         return self._seen_by_working(
             positions, headings, estimate, active, observers, items, objects
         )
