@@ -155,7 +155,7 @@ class Simulation:
             default=0.0,
         )
         self._render: tuple[mujoco.MjModel, mujoco.MjData] | None = None
-        self._obstacles_at: tuple[float, NDArray] | None = None
+        self._obstacles_at: dict[float, NDArray] = {}  # the last two instants asked for
         self.reset()
 
     # State -------------------------------------------------------------------------------
@@ -228,10 +228,13 @@ class Simulation:
         return model, data
 
     def _obstacle_positions(self, at: float) -> NDArray:
-        """The obstacles' positions (O, 2, m) at ``at`` (s), computed once per instant."""
-        if self._obstacles_at is None or self._obstacles_at[0] != at:
-            self._obstacles_at = (at, self.scene.obstacle_positions(at))
-        return self._obstacles_at[1]
+        """The obstacles' positions (O, 2, m) at ``at`` (s), computed once per instant (a
+        control step asks for its start and its middle, then its start again)."""
+        if at not in self._obstacles_at:
+            if len(self._obstacles_at) > 1:
+                del self._obstacles_at[next(iter(self._obstacles_at))]
+            self._obstacles_at[at] = self.scene.obstacle_positions(at)
+        return self._obstacles_at[at]
 
     def _move_mocap(self, at: float) -> None:
         if self._static_mocap and at > 0:
