@@ -1,6 +1,6 @@
 """Cost of one slot-assignment round: decentralised claims against the central solve.
 
-Usage: python tools/bench_claims.py [--robots 100 1000] [--rounds 30]
+Usage: python tools/bench_claims.py [--robots 100 1000] [--rounds 30] [--patterns 1 50]
 
 N robots stand near a ring of N slots (0.5 m normal scatter) (radius grows with N so that slot
 spacing stays 0.5 m); each robot hears the claims of the robots within 2 m (a bounded
@@ -10,6 +10,11 @@ neighbourhood, as a radio range at fixed density gives) and checks slots within 
 control step) over the second half of the rounds, the number of rounds until no claim
 changes, the distinct slots claimed, the robots left unclaimed, and the median time of one
 central minimum-squared-distance solve (``scipy.optimize.linear_sum_assignment``, O(N^3)).
+
+``--patterns G`` (G > 1) adds rows for G such rings of 20 robots each, 30 m apart: the median
+time of one round over all of them in one ``claim_round`` (what the controller runs) against
+one ``claim_slots`` and ``vouch_vacancies`` per ring in a Python loop (what it ran before),
+checked to give the same claims.
 """
 
 from __future__ import annotations
@@ -20,7 +25,15 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotIndex, claim_slots, vouch_vacancies
+from ehgrn.lower.claims import (
+    UNCLAIMED,
+    NeighbourClaims,
+    SlotBook,
+    SlotIndex,
+    claim_round,
+    claim_slots,
+    vouch_vacancies,
+)
 from ehgrn.lower.controller import _central_assignment
 
 HEARING = 2.0  # m
@@ -91,10 +104,67 @@ def bench(count: int, rounds: int) -> dict:
     }
 
 
+def bench_patterns(groups: int, rounds: int, size: int = 20) -> dict:
+    """One round over ``groups`` rings of ``size`` robots at once, against a loop over rings."""
+    rng = np.random.default_rng(0)
+    rings = [scene(size, rng) for _ in range(groups)]
+    offsets = 30.0 * np.column_stack([np.arange(groups), np.zeros(groups)])
+    robots = np.vstack([ring[0] + offset for ring, offset in zip(rings, offsets, strict=True)])
+    slots = [ring[1] + offset for ring, offset in zip(rings, offsets, strict=True)]
+    group = np.repeat(np.arange(groups), size)
+    indices = [SlotIndex.of(ring) for ring in slots]
+    book = SlotBook.of(indices)
+    table = np.vstack(slots)
+    everyone = np.arange(len(robots))
+    claims = np.full(len(robots), UNCLAIMED, dtype=np.int64)
+    proposals = np.full(len(robots), -1, dtype=np.int64)
+    vacancies, hops = np.full((len(robots), 2), np.nan), np.zeros(len(robots), dtype=np.int64)
+    verify = HEARING - NEIGHBOURHOOD
+    steady = np.ones(len(robots), dtype=bool)
+    batched, looped = [], []
+    for _ in range(rounds):
+        flat = np.where(claims >= 0, claims + size * group, -1)  # a slot of the stacked table
+        inbox = heard(robots, table, flat, proposals, vacancies, hops)
+        started = time.perf_counter()
+        result = claim_round(
+            robots, everyone, group, claims, book, inbox, proposals, steady, verify
+        )
+        batched.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        for g in range(groups):
+            mine = np.flatnonzero(group == g)
+            edges = np.flatnonzero(group[inbox.receivers] == g)
+            own = NeighbourClaims(*(None if f is None else f[edges] for f in vars(inbox).values()))
+            new, _ = claim_slots(
+                robots,
+                mine,
+                claims[mine],
+                slots[g],
+                own,
+                proposals[mine],
+                steady[mine],
+                index=indices[g],
+                verify=verify,
+            )
+            vouch_vacancies(robots, mine, new, slots[g], own, verify, index=indices[g])
+            assert np.array_equal(new, result.claims[mine])
+        looped.append(time.perf_counter() - started)
+        claims, proposals = result.claims, result.proposals
+        vacancies, hops = result.vacancies, result.vacancy_hops
+    half = len(batched) // 2
+    return {
+        "patterns": groups,
+        "robots": len(robots),
+        "batched_ms": 1e3 * float(np.median(batched[half:])),
+        "looped_ms": 1e3 * float(np.median(looped[half:])),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", type=int, nargs="+", default=[100, 1000])
     parser.add_argument("--rounds", type=int, default=30)
+    parser.add_argument("--patterns", type=int, nargs="*", default=[])
     arguments = parser.parse_args()
     print(
         "| robots | claims round (ms) | rounds to settle | distinct slots | unclaimed |"
@@ -106,6 +176,16 @@ def main() -> None:
         print(
             f"| {row['robots']} | {row['claims_ms']:.2f} | {row['rounds_to_settle']} | "
             f"{row['distinct']} | {row['unclaimed']} | {row['central_ms']:.1f} |",
+            flush=True,
+        )
+    if arguments.patterns:
+        print("\n| patterns | robots | one round over all (ms) | a round per pattern (ms) |")
+        print("|---|---|---|---|")
+    for groups in arguments.patterns:
+        row = bench_patterns(groups, arguments.rounds)
+        print(
+            f"| {row['patterns']} | {row['robots']} | {row['batched_ms']:.2f} | "
+            f"{row['looped_ms']:.2f} |",
             flush=True,
         )
 
