@@ -37,10 +37,10 @@ def share_slots(lengths: NDArray, swarm_size: int) -> NDArray[np.int64]:
         return np.zeros(0, dtype=np.int64)
     quota = swarm_size * lengths / lengths.sum()
     shares = np.floor(quota).astype(np.int64)
-    if swarm_size >= len(lengths):
-        shares = np.maximum(shares, 1)
-    while shares.sum() > swarm_size:
-        shares[np.argmax(shares - quota)] -= 1
+    least = 1 if swarm_size >= len(lengths) else 0
+    shares = np.maximum(shares, least)
+    while shares.sum() > swarm_size:  # give back from the most over quota, above the least
+        shares[np.argmax(np.where(shares > least, shares - quota, -np.inf))] -= 1
     remainder = quota - shares
     for index in np.argsort(-remainder)[: swarm_size - shares.sum()]:
         shares[index] += 1

@@ -38,11 +38,9 @@ def test_share_slots_in_proportion_then_largest_remainders():
     assert share_slots(np.array([1.8, 3.2, 5.0]), 5).tolist() == [1, 2, 2]
 
 
-@pytest.mark.xfail(strict=True, reason="share_slots gives back from a curve raised to one")
 def test_share_slots_keeps_one_per_curve_when_it_must_give_a_slot_back():
     """Quotas 2.94, 0.03, 0.03 of 3: raising both short curves to one leaves one too many,
-    and it must come from the long curve. ``share_slots`` takes it from a short one
-    ([2, 0, 1]), against its docstring's "every curve at least one"."""
+    and it must come from the long curve (it once came from a short one: [2, 0, 1])."""
     assert share_slots(np.array([100.0, 1.0, 1.0]), 3).tolist() == [1, 1, 1]
     assert share_slots(np.array([33.0, 1.0, 1.0]), 7).tolist() == [5, 1, 1]
 
