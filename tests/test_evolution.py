@@ -20,7 +20,7 @@ from ehgrn.upper.genome import (
 )
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 
-from .conftest import ROOT, default_sigint
+from .conftest import ROOT, start_cli, wait_for
 
 SMALL = EvolutionOptions(generations=6, popsize=24, parents=12, seed=5, workers=1)
 
@@ -206,37 +206,15 @@ def test_evolve_refuses_more_parents_than_offspring(capsys):
 @pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_ctrl_c_keeps_the_best_genome_and_the_run_resumes(tmp_path):
     import signal
-    import time
 
     out = tmp_path / "evolved.json"
     checkpoint = tmp_path / "evolved.json.checkpoint"
-    command = [
-        sys.executable,
-        "-m",
-        "ehgrn.cli",
-        "evolve",
-        "--generations",
-        "400",
-        "--popsize",
-        "16",
-        "--parents",
-        "8",
-        "--workers",
-        "2",  # Ctrl-C reaches the workers too: none may print a traceback
-        "--out",
-        str(out),
-    ]
-    process = subprocess.Popen(
-        command,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        start_new_session=True,
-        preexec_fn=default_sigint,
+    options = ["--popsize", "16", "--parents", "8", "--out", out]
+    # two workers: Ctrl-C reaches them too, and none may print a traceback
+    process = start_cli(
+        "evolve", "--generations", "400", *options, "--workers", "2", new_session=True
     )
-    deadline = time.monotonic() + 600  # generous: the state is waited for, not a time
-    while not checkpoint.exists() and process.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert checkpoint.exists(), "no generation finished"
+    wait_for(checkpoint.exists, process, "the first generation's checkpoint")
     os.killpg(process.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
@@ -244,8 +222,10 @@ def test_ctrl_c_keeps_the_best_genome_and_the_run_resumes(tmp_path):
     interrupted = json.loads(out.read_text())
     assert interrupted["interrupted"] and 1 <= interrupted["generations_run"] < 400
     load_genome(out)
+    more = str(interrupted["generations_run"] + 2)
     resumed = subprocess.run(
-        [*command[:5], str(interrupted["generations_run"] + 2), *command[6:], "--resume"],
+        [sys.executable, "-m", "ehgrn.cli", "evolve", "--generations", more, *map(str, options)]
+        + ["--workers", "2", "--resume"],
         capture_output=True,
         text=True,
     )

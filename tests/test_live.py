@@ -24,7 +24,7 @@ from mcap.reader import make_reader
 
 from ehgrn.cli import main
 from ehgrn.observers.pace import Pacer
-from tests.conftest import default_sigint
+from tests.conftest import start_cli
 from tests.test_log import SHORT_SCENE, node_readers  # noqa: F401 - node_readers is a fixture
 
 pytest.importorskip("foxglove", reason="the live view needs the 'live' extra")
@@ -44,13 +44,7 @@ def start_run(tmp_path, scene_text: str, *extra: str) -> tuple[subprocess.Popen,
     scene = tmp_path / "scene.toml"
     scene.write_text(scene_text)
     port = free_port()
-    command = [sys.executable, "-m", "ehgrn.cli", "run", str(scene), "--live"]
-    process = subprocess.Popen(
-        [*command, f"127.0.0.1:{port}", *extra],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        preexec_fn=default_sigint,
-    )
+    process = start_cli("run", scene, "--live", f"127.0.0.1:{port}", *extra)
     return process, port
 
 

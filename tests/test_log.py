@@ -7,7 +7,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import jsonschema
@@ -24,7 +23,7 @@ from ehgrn.observers.mcap_log import McapLogger
 from ehgrn.scene import load_scene
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import resolve_genome
-from tests.conftest import default_sigint
+from tests.conftest import start_cli, wait_for
 
 NODE = Path(__file__).parent / "node"
 
@@ -355,17 +354,8 @@ def _start_long_run(tmp_path):
     scene = tmp_path / "long.toml"
     scene.write_text(LONG_SCENE)
     log = tmp_path / "long.mcap"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "ehgrn.cli", "run", str(scene), "--log", str(log)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        preexec_fn=default_sigint,
-    )
-    deadline = time.monotonic() + 600  # only a guard against a run that never logs
-    while not log.exists() or log.stat().st_size < 600_000:
-        assert process.poll() is None, "the run ended before its log reached 600 kB"
-        assert time.monotonic() < deadline, "the log never reached 600 kB"
-        time.sleep(0.2)
+    process = start_cli("run", scene, "--log", log)
+    wait_for(lambda: log.exists() and log.stat().st_size >= 600_000, process, "a 600 kB log")
     return process, log
 
 

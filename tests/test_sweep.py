@@ -16,7 +16,7 @@ from ehgrn.sweep.report import wilson_interval
 from ehgrn.sweep.results import SCHEMA_VERSION, read_metadata, read_rows
 from ehgrn.sweep.spec import load_sweep
 from ehgrn.sweep.worker import succeeded
-from tests.conftest import default_sigint
+from tests.conftest import start_cli, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Metrics that measure the machine, not the run.
@@ -216,25 +216,15 @@ def test_an_existing_results_folder_needs_resume(local_sweep):
 
 def wait_for_rows(out: Path, process: subprocess.Popen, deadline_s: float = 120.0) -> int:
     """Block until the sweep has recorded at least one row (a state, not a sleep)."""
-    started = time.monotonic()
-    while time.monotonic() - started < deadline_s:
-        if (out / "results.parquet").exists():
-            rows = len(read_rows(out))
-            if rows:
-                return rows
-        assert process.poll() is None, process.stderr.read()
-        time.sleep(0.02)
-    raise AssertionError("the sweep recorded no row in time")
+    results = out / "results.parquet"
+    return wait_for(
+        lambda: results.exists() and len(read_rows(out)), process, "a recorded row", deadline_s
+    )
 
 
 def start_sweep(sweep: Path, out: Path, *extra) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "ehgrn.cli", "sweep", sweep, "--out", out, "--workers", "1", *extra],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-        preexec_fn=default_sigint,
+    return start_cli(
+        "sweep", sweep, "--out", out, "--workers", "1", *extra, text=True, new_session=True
     )
 
 
