@@ -629,28 +629,25 @@ def _swap(
     proposals = np.full(len(claims), UNPROPOSED, dtype=np.int64)
     row = heard.rows
     # a pattern of one slot has nothing to swap
-    keep = _where(settled[row] & (book.sizes[groups[row]] >= 2))
-    if len(keep) == 0:
+    keep = settled[row] & (book.sizes[groups[row]] >= 2)
+    if not keep.any():
         return claims, proposals
-    receivers, senders, row = heard.receivers[keep], heard.senders[keep], row[keep]
-    theirs, others, answers = heard.slots[keep], heard.positions[keep], heard.proposals[keep]
+    # every edge's gain is computed (cheaper than gathering the settled ones first); only
+    # the settled ones count
+    here, their_slot, to_theirs = edges
+    theirs, others = heard.slots, heard.positions
     ours = claims[row]
-    here, their_slot, to_theirs = (column[keep] for column in edges)
     our_slot = book.point(groups, np.maximum(claims, 0))[row]
     before = _square(here - our_slot) + _square(others - their_slot)
     after = _square(to_theirs) + _square(others - our_slot)
     profit = before - after
-    worth = (profit > gain) & (theirs != ours)
+    worth = keep & (profit > gain) & (theirs != ours)
     worth &= ~_contains(contested, row * book.width + theirs, ordered=True)
     if not worth.any():
         return claims, proposals
     row, senders, theirs, profit, answers, receivers = (
-        row[worth],
-        senders[worth],
-        theirs[worth],
-        profit[worth],
-        answers[worth],
-        receivers[worth],
+        column[worth]
+        for column in (row, heard.senders, theirs, profit, heard.proposals, heard.receivers)
     )
     agreed = (answers == receivers) & (previous[row] == senders)
     claims = claims.copy()
