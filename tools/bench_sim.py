@@ -16,7 +16,8 @@ physics, contact bookkeeping), bare ``mj_step`` replaying the wheel commands the
 gave on the same model, their ratio (in wall time, and in this process's CPU time, which
 other processes on a shared machine disturb less), the cost per robot-step (wall time of
 the full loop over robots x control steps, in microseconds), the share of the loop spent
-in the upper layer, and the peak resident memory of the process.
+in the upper layer (the leaders' regenerations, at the upper-layer rate and when a new
+leader starts), and the peak resident memory of the process.
 """
 
 from __future__ import annotations
@@ -106,20 +107,20 @@ def measure(scene: Scene) -> dict:
     """Full loop and bare replay of one scene, in this process."""
     simulation = Simulation(scene)
     commands = []
-    step, update = simulation.control_step, simulation.controller.update_patterns
+    step, regenerate = simulation.control_step, simulation.controller._regenerate
     upper = [0.0]
 
     def recorded(index: int) -> None:
         step(index)
         commands.append(simulation.data.ctrl.copy())
 
-    def timed_update(sensing) -> None:
+    def timed_regenerate(leaders) -> None:  # at the upper-layer rate and for new leaders
         started = time.perf_counter()
-        update(sensing)
+        regenerate(leaders)
         upper[0] += time.perf_counter() - started
 
     simulation.control_step = recorded
-    simulation.controller.update_patterns = timed_update
+    simulation.controller._regenerate = timed_regenerate
     cpu_started = time.process_time()
     full = simulation.run().wall_time
     cpu_full = time.process_time() - cpu_started
