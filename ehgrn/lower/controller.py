@@ -92,10 +92,13 @@ class ControllerSettings:
     #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
     message_memory: float = 1.0
     #: rounds the convergecast count must hold still before a leader uses it (it swings
-    #: while the spanning tree rearranges)
+    #: while the spanning tree rearranges), plus twice the radio's latency in rounds
     count_settle_rounds: int = 10
     #: s, a child counts toward its parent's subtree only if heard this recently
     count_memory: float = 0.25
+    #: s, the radio's nominal delay (its spec): a pattern version nobody holds any more is
+    #: kept this long plus ``message_memory``, while messages naming it may still arrive
+    radio_latency: float = 0.0
 
 
 class SwarmController:
@@ -175,7 +178,8 @@ class SwarmController:
                 "position",
             ),
         )
-        self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
+        self.patterns: dict[int, PatternField] = {}  # by id, while held or still in flight
+        self._held_at: dict[int, float] = {}  # s, when each version was last seen held
         self._slot_indices: dict[int, SlotIndex] = {}  # by pattern id, built on first use
         self._slot_table_cache: tuple | None = None  # see _slot_table
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
@@ -206,7 +210,14 @@ class SwarmController:
         sees_target = np.zeros(self.robot_count, dtype=bool)
         sees_target[sensing.targets.observers] = True
         self.organising = active & sees_target
-        self.election.step(inbox, self.organising, active, now, self.settings.message_memory)
+        self.election.step(
+            inbox,
+            self.organising,
+            active,
+            now,
+            self.settings.message_memory,
+            self.settings.radio_latency,
+        )
         self.memory.update(inbox, now)
         if not active.all():
             self.memory.forget(~active)
@@ -216,9 +227,19 @@ class SwarmController:
         steady = subtree == self.subtree
         self._steady_rounds = np.where(steady, self._steady_rounds + 1, 0)
         self.subtree = subtree
-        settled = self._steady_rounds >= self.settings.count_settle_rounds
+        settled = self._steady_rounds >= self._settle_rounds()
         self.robot_count_estimate[settled] = subtree[settled]
         self._adopt_patterns(inbox, active)
+
+    def _settle_rounds(self) -> int:
+        """Rounds the count must hold still: ``count_settle_rounds`` plus twice the radio's
+        latency in rounds. The convergecast's partial sum grows by one hop of depth per
+        round trip (the heartbeat out, the subtree back: 2 (1 + latency rounds)), so each
+        partial sum lasts that long and must not pass for the whole count."""
+        settings = self.settings
+        return settings.count_settle_rounds + 2 * int(
+            round(settings.radio_latency / settings.control_period)
+        )
 
     def _make_room(self, targets: int, obstacles: int) -> None:
         """Grow the sightings tables if the world holds more targets or obstacles than the
@@ -384,14 +405,33 @@ class SwarmController:
         self._forget_unheld()
 
     def _forget_unheld(self) -> None:
-        """Drop patterns no robot holds any more, so a long run keeps only what is in use."""
-        live = set(np.unique(self.pattern_of[self.pattern_of >= 0]).tolist())
+        """Drop patterns no robot holds any more, so a long run keeps only what is in use;
+        but not while a message naming one may still be in flight (``_in_flight``)."""
+        held = set(np.unique(self.pattern_of[self.pattern_of >= 0]).tolist())
+        live = self._in_flight(held)
         for index in [index for index in self.patterns if index not in live]:
             del self.patterns[index]
             del self.pattern_targets[index]
             del self.pattern_leader[index]
             self._slot_indices.pop(index, None)
-        self._cache = {key: index for key, index in self._cache.items() if index in live}
+            self._held_at.pop(index, None)
+        self._cache = {key: index for key, index in self._cache.items() if index in held}
+
+    def _in_flight(self, held: set[int]) -> set[int]:
+        """The versions ``held`` now, and under a radio latency those held within the
+        latency plus the message memory (s; the memory covers the time between two checks):
+        a version dropped sooner is refused by every robot it reaches later, and with a
+        latency of an upper-layer period or more no copy would ever travel a hop
+        (docs/model.md, "Latency"). Without latency a message is read the round after it
+        was sent, before any check, so only held versions are kept. Only held versions are
+        reused for a regeneration with the same inputs: a kept one never changes ids."""
+        if self.settings.radio_latency <= 0:
+            return held
+        now = self._listened_at
+        for index in held:
+            self._held_at[index] = now
+        horizon = now - self.settings.radio_latency - self.settings.message_memory - 1e-9
+        return held | {index for index, at in self._held_at.items() if at >= horizon}
 
     def _pattern_index(
         self,

@@ -352,11 +352,14 @@ class Election:
         active: NDArray[np.bool_],
         now: float,
         memory: float,
+        latency: float = 0.0,
     ) -> None:
         """One round: each robot keeps the best of its own claim to lead (if organising),
         what it held, and what it heard; the best is the smallest leader id heard within
-        ``memory`` s, then the fewest hops, then the current parent, then the freshest
-        heartbeat. Its parent is the sender it came from."""
+        ``memory`` s (plus ``latency`` s per hop the heartbeat travelled: the radio's delay,
+        so that a latency over ``memory`` does not cut the tree two hops out), then the
+        fewest hops, then the current parent, then the freshest heartbeat. Its parent is
+        the sender it came from."""
         count = len(self.leader)
         me = np.arange(count)
         rows = [(me, self.leader, self.stamp, self.hop, self.parent)]
@@ -374,7 +377,7 @@ class Election:
             np.concatenate(column) for column in zip(*rows, strict=True)
         )
         # a robot leads only while it organises: echoes of its own leadership are ignored
-        valid = (leader >= 0) & (leader != robot) & (stamp >= now - memory - 1e-9)
+        valid = (leader >= 0) & (leader != robot) & (stamp >= now - memory - hop * latency - 1e-9)
         valid &= active[robot]
         leads = organising & active
         robot = np.concatenate([robot[valid], me[leads]])

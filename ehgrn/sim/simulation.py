@@ -131,6 +131,7 @@ class Simulation:
                 slot_rule=scene.slot_rule,
                 comm_range=scene.comm_range,
                 sensing_noise=scene.noise.sensing,
+                radio_latency=scene.noise.latency,
                 speed_margin=PROFILES[scene.profile].speed_margin,
             ),
             scene.requirement,
