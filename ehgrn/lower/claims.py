@@ -118,6 +118,7 @@ def claim_slots(
     local[robots] = np.arange(len(robots))
     mine = positions[robots]
     vouched_keys = _vouched(heard, local, tree, tolerance)
+    told = heard
     heard = _on_slots(heard, local, tree, tolerance)
     blocked_keys, claimed_keys = _blocked(positions, local, slots, heard)
     held = (current >= 0) & (current < count)
@@ -130,13 +131,12 @@ def claim_slots(
     claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
     moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
     if moving.any():
+        known = _Known(np.sort(claimed_keys), np.sort(blocked_keys), np.sort(vouched_keys), verify)
         claims[moving] = _next_claims(
-            mine,
-            np.flatnonzero(moving),
-            tree,
-            _Known(np.sort(claimed_keys), np.sort(blocked_keys), np.sort(vouched_keys), verify),
-            min(count, candidates),
+            mine, np.flatnonzero(moving), tree, known, min(count, candidates)
         )
+        ahead = _searchers_ahead(claims, mine, moving, local, slots, told, heard)
+        _spread_rivals(claims, mine, moving & held, held_keys, tree, known, 4 * candidates, ahead)
     if previous is None:
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
     if steady is not None:
@@ -170,6 +170,76 @@ class _Known:
         """A heard neighbour claims it, and none from nearer."""
         claimed = _contains(self.claimed, keys, ordered=True)
         return claimed & ~_contains(self.blocked, keys, ordered=True)
+
+
+def _searchers_ahead(
+    claims: NDArray[np.int64],
+    mine: NDArray,
+    moving: NDArray[np.bool_],
+    local: NDArray[np.int64],
+    slots: NDArray,
+    told: NeighbourClaims,
+    heard: _SlotClaims,
+) -> NDArray[np.int64]:
+    """For each robot that just chose a slot: how many heard neighbours that are looking
+    for one too (unclaimed, or claiming a slot a heard robot claims from nearer) are nearer
+    to it: they would take it first."""
+    ahead = np.zeros(len(claims), dtype=np.int64)
+    if len(heard.receivers):
+        group = local[heard.receivers] * len(slots) + heard.slots
+        nearest = np.full(len(claims) * len(slots), np.inf)
+        np.minimum.at(nearest, group, heard.distances)
+        losing = heard.distances > nearest[group]
+        receivers, positions = heard.receivers[losing], heard.positions[losing]
+    else:
+        receivers, positions = heard.receivers, heard.positions
+    unclaimed = (local[told.receivers] >= 0) & ~np.all(np.isfinite(told.points), axis=1)
+    receivers = np.concatenate([receivers, told.receivers[unclaimed]])
+    positions = np.vstack([positions, told.positions[unclaimed]])
+    row = local[receivers]
+    chose = moving[row] & (claims[row] >= 0)
+    row, positions = row[chose], positions[chose]
+    target = slots[claims[row]]
+    nearer = np.linalg.norm(positions - target, axis=1) < np.linalg.norm(mine[row] - target, axis=1)
+    np.add.at(ahead, row[nearer], 1)
+    return ahead
+
+
+def _spread_rivals(
+    claims: NDArray[np.int64],
+    mine: NDArray,
+    lost: NDArray[np.bool_],
+    held_keys: NDArray[np.int64],
+    tree: cKDTree,
+    known: _Known,
+    k: int,
+    ahead: NDArray[np.int64],
+) -> None:
+    """Robots looking for a slot at once take their next best in order of distance: a
+    robot with r heard rivals nearer to the slot it lost, or r - 1 heard searchers nearer
+    to the slot it chose (``ahead``), takes its r-th nearest free slot (among its ``k``
+    nearest), not the nearest, which every rival would take too. Without it a herd jumps
+    as one to the next free slot, loses it again one radio round trip later, and so on:
+    under a latency of two control periods 45 of 97 robots were seen claiming one slot
+    (family-2026-085, docs/model.md, "Herds"). With one rival and nobody ahead this is the
+    nearest free slot, as before. Changes ``claims`` in place."""
+    rivals = np.zeros(len(claims), dtype=np.int64)
+    rows = np.flatnonzero(lost)
+    at = np.searchsorted(known.blocked, held_keys[rows], side="left")
+    rivals[rows] = np.searchsorted(known.blocked, held_keys[rows], side="right") - at
+    rivals = np.maximum(rivals, np.where(claims >= 0, ahead + 1, 0))
+    herd = np.flatnonzero(rivals > 1)
+    if len(herd) == 0:
+        return
+    k = min(tree.n, k)
+    distance, slot = tree.query(mine[herd], k=k)
+    distance, slot = distance.reshape(len(herd), k), slot.reshape(len(herd), k)
+    free = known.free(herd[:, None] * tree.n + slot, distance)
+    seen = np.cumsum(free, axis=1)
+    wanted = np.minimum(rivals[herd], seen[:, -1])  # the r-th free, else the farthest found
+    pick = np.argmax(seen >= wanted[:, None], axis=1)
+    found = wanted > 0
+    claims[herd[found]] = slot[found, pick[found]]
 
 
 def _next_claims(

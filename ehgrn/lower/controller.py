@@ -37,12 +37,16 @@ from ehgrn.lower.messages import (
     run_starts,
     subtree_counts,
 )
-from ehgrn.lower.safety import SafetyLayer, SafetyOptions
+from ehgrn.lower.safety import SafetyLayer, SafetyOptions, neighbour_brake
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import ClusterCache, Pattern, PatternField, generate_patterns
 
 NO_PATTERN = -1
+
+#: m, the gap beyond body contact a robot keeps to the robots it senses ahead, plus three
+#: sensing standard deviations (``_brake_for_neighbours``)
+NEIGHBOUR_MARGIN = 0.02
 
 #: Slot rules: "claims" (decentralised, ``lower/claims.py``), "assignment" (a central
 #: minimum-total-squared-distance solve over each pattern's holders, for comparison only),
@@ -517,6 +521,8 @@ class SwarmController:
                 cap,
                 self.settings.control_period,
             )
+        if self.safety is not None:
+            limits = self._brake_for_neighbours(sensing, limits)
         left, right = wheel_speeds(
             velocity,
             sensing.headings,
@@ -531,6 +537,24 @@ class SwarmController:
         left[~sensing.active] = 0.0
         right[~sensing.active] = 0.0
         return left, right
+
+    def _brake_for_neighbours(
+        self, sensing: Sensing, limits: tuple[NDArray, NDArray] | None
+    ) -> tuple[NDArray, NDArray]:
+        """The safety layer's forward limits tightened so that no robot drives into a robot
+        it senses (``lower.safety.neighbour_brake``): the D term of Eqs. 15-16 alone let
+        robots crossing the ring under latency run into the ones on it (docs/model.md,
+        "Robot collisions")."""
+        options = self.safety.options
+        return neighbour_brake(
+            sensing.positions,
+            sensing.headings,
+            sensing.neighbours,
+            self.settings.body_radius,
+            NEIGHBOUR_MARGIN + 3.0 * self.settings.sensing_noise,
+            options.gamma,
+            limits,
+        )
 
     def _assign_slots(self, sensing: Sensing) -> None:
         """Each robot steers to the slot it claims on the pattern copy it holds."""

@@ -314,3 +314,38 @@ class SafetyLayer:
         high = np.full(self.robot_count, np.inf)
         low[near], high[near] = forward_limits(headings[near], normals, bounds, active, cap)
         return safe, (low, high)
+
+
+def neighbour_brake(
+    positions: NDArray,
+    headings: NDArray,
+    neighbours: Detections,
+    body_radius: float,
+    margin: float,
+    gamma: float,
+    limits: tuple[NDArray, NDArray] | None,
+) -> tuple[NDArray, NDArray]:
+    """Forward-speed limits (m/s) that keep each robot from driving into the robots it
+    senses (range and bearing, never what it was told): toward a neighbour ahead the forward
+    speed ``f`` obeys ``f (n . e) >= -gamma h`` with ``h`` the gap beyond contact less
+    ``margin`` (m), ``n`` the unit vector from the neighbour to the robot, ``e`` its heading.
+    Each robot answers for its own motion only (turning and backing stay free), so two
+    robots closing on each other both brake. Combined with ``limits`` (the obstacle layer's,
+    or None): the brake lowers the upper bound, but never below the obstacle layer's lower
+    one (an obstacle closing in comes first: braking for a neighbour then let it touch)."""
+    count = len(positions)
+    low = np.full(count, -np.inf) if limits is None else limits[0].copy()
+    high = np.full(count, np.inf) if limits is None else limits[1].copy()
+    if len(neighbours) == 0:
+        return low, high
+    me = neighbours.observers
+    offsets = positions[me] - neighbours.positions
+    distances = np.maximum(np.hypot(offsets[:, 0], offsets[:, 1]), _EPS)
+    gaps = distances - 2.0 * body_radius - margin
+    facing = np.stack([np.cos(headings[me]), np.sin(headings[me])], axis=1)
+    along = np.einsum("ed,ed->e", offsets / distances[:, None], facing)
+    ahead = along < -1e-3  # heading toward the neighbour
+    bound = np.maximum(gamma * gaps[ahead], 0.0) / -along[ahead]
+    braked = high.copy()
+    np.minimum.at(braked, me[ahead], bound)
+    return low, np.maximum(braked, np.minimum(low, high))
