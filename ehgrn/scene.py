@@ -74,7 +74,7 @@ PROFILES = {
         sensing_range=0.8,
         comm_range=0.8,
         noise=Noise(localisation=0.01, heading=0.02, sensing=0.02, packet_loss=0.1, latency=0.05),
-        speed_margin=0.15,
+        speed_margin=0.2,
     ),
 }
 
