@@ -242,8 +242,12 @@ def test_safety_defaults_on_and_refuses_a_non_boolean():
 
 def test_off_it_is_absent_and_on_it_changes_nothing_far_from_obstacles():
     """``safety = false`` removes the layer; with it on, robots whose obstacles are far
-    (beyond the filter's reach) move exactly as without it."""
-    text = MINIMAL_SCENE + "[[obstacles]]\nradius = 0.5\nposition = [3.5, -6.0]\n"
+    (beyond the filter's reach) and that sense no robot ahead (the neighbour brake) move
+    exactly as without it. The four robots start 2 m apart."""
+    rows = ", ".join(f"[{x}, -6.0, 1.57]" for x in (-3.0, -1.0, 1.0, 3.0))
+    spread = f"positions = [{rows}]\n"
+    text = MINIMAL_SCENE.replace("spawn = { center = [0.0, -6.0], radius = 1.0 }\n", spread)
+    text += "[[obstacles]]\nradius = 0.5\nposition = [3.5, -9.0]\n"
     poses = {}
     for safety in ("true", "false"):
         scene = parse_scene(text.replace("[swarm]\n", f"[swarm]\nsafety = {safety}\n"))
