@@ -6,7 +6,7 @@
 ``record`` runs each scene for ``--seconds`` of simulated time and stores, per scene, every
 control step's actuator commands, claims, steering points and vouched vacancies, the final
 joint positions and patterns held, the number of pattern generations and the radio counts.
-A scene is a name in ``scenes/`` or ``swarms-N``: ``tools/bench_sim.py``'s N robots in
+A scene is a name in ``scenes/``, a path to a scene file, or ``swarms-N``: ``tools/bench_sim.py``'s N robots in
 sub-swarms of 20 around their own targets (many pattern groups at once). ``check`` runs
 them again and compares: ``IDENTICAL`` (bit for bit) or the largest difference per array.
 Record with the old code (e.g. ``PYTHONPATH=/work/main``), check with the new. Runs use one
@@ -42,6 +42,8 @@ SCENES = (
 def _scene(name: str, seconds: float) -> Scene:
     if name.startswith("swarms-"):
         return swarms_scene(int(name.removeprefix("swarms-")), seconds)
+    if name.endswith(".toml"):  # a scene file anywhere (e.g. a family scene with noise)
+        return dataclasses.replace(load_scene(name), duration=seconds)
     return dataclasses.replace(load_scene(ROOT / "scenes" / f"{name}.toml"), duration=seconds)
 
 
@@ -101,7 +103,7 @@ def main() -> None:
     failed = False
     for name in arguments.scenes:
         now, wall = fingerprint(name, arguments.seconds)
-        path = arguments.directory / f"{name}.npz"
+        path = arguments.directory / f"{Path(name).stem}.npz"
         if arguments.mode == "record":
             np.savez(path, **now)
             print(f"{name}: recorded ({wall:.2f} s wall)")

@@ -207,7 +207,17 @@ def claim_round(
     but the number of array operations does not grow with the number of patterns."""
     hearing, nearby = _prepare(positions, robots, groups, book, heard)
     claims, proposals = _claims(
-        positions, robots, current, nearby, hearing, previous, steady, verify, candidates, swap_gain
+        positions,
+        robots,
+        current,
+        nearby,
+        hearing,
+        heard,
+        previous,
+        steady,
+        verify,
+        candidates,
+        swap_gain,
     )
     vacancies, hops = _vacancies(
         positions, robots, claims, nearby, hearing, heard, verify, candidates
@@ -276,6 +286,7 @@ def claim_slots(
         current,
         nearby,
         hearing,
+        heard,
         previous,
         steady,
         verify,
@@ -414,6 +425,7 @@ def _claims(
     current: NDArray[np.int64],
     nearby: _Nearby,
     hearing: _Hearing,
+    heard: NeighbourClaims,
     previous: NDArray[np.int64],
     steady: NDArray[np.bool_] | None,
     verify: float,
@@ -441,12 +453,10 @@ def _claims(
     claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
     moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
     if moving.any():
-        claims[moving] = _next_claims(
-            nearby,
-            _where(moving),
-            _Known(claimed, blocked, vouched, verify),
-            candidates,
-        )
+        known = _Known(claimed, blocked, vouched, verify)
+        claims[moving] = _next_claims(nearby, _where(moving), known, candidates)
+        ahead = _searchers_ahead(claims, moving, _rows(len(positions), robots), nearby, on, heard)
+        _spread_rivals(claims, moving & held, held_keys, nearby, known, 4 * candidates, ahead)
     if steady is not None:
         keep = keep & steady
     # two neighbours claim it: never swap into it (sorted, as the claims are)
@@ -483,6 +493,71 @@ class _Known:
         """A heard neighbour claims it, and none from nearer."""
         claimed = _contains(self.claimed, keys, ordered=True)
         return claimed & ~_contains(self.blocked, keys, ordered=True)
+
+
+def _searchers_ahead(
+    claims: NDArray[np.int64],
+    moving: NDArray[np.bool_],
+    rows: NDArray[np.int64],
+    nearby: _Nearby,
+    on: _SlotClaims,
+    heard: NeighbourClaims,
+) -> NDArray[np.int64]:
+    """For each robot of the round that just chose a slot: how many heard neighbours that
+    look for one too (unclaimed, or claiming a slot a heard robot claims from nearer) are
+    nearer to it: they would take it first. ``rows``: each robot's row in the round."""
+    book, mine, groups = nearby.book, nearby.mine, nearby.groups
+    ahead = np.zeros(len(claims), dtype=np.int64)
+    # per (receiver, slot) heard claimed: the nearest claimer keeps it, the others lose it
+    _, edge_group = np.unique(on.rows * book.width + on.slots, return_inverse=True)
+    nearest = np.full(int(edge_group.max(initial=-1)) + 1, np.inf)
+    np.minimum.at(nearest, edge_group, on.distances)
+    losing = on.distances > nearest[edge_group]
+    receiving = rows[heard.receivers]
+    unclaimed = (receiving >= 0) & ~_finite(heard.points)
+    row = np.concatenate([on.rows[losing], receiving[unclaimed]])
+    positions = np.concatenate([on.positions[losing], heard.positions[unclaimed]])
+    chose = moving[row] & (claims[row] >= 0)
+    row, positions = row[chose], positions[chose]
+    target = book.point(groups[row], claims[row])
+    nearer = _length(positions - target) < _length(mine[row] - target)
+    np.add.at(ahead, row[nearer], 1)
+    return ahead
+
+
+def _spread_rivals(
+    claims: NDArray[np.int64],
+    lost: NDArray[np.bool_],
+    held_keys: NDArray[np.int64],
+    nearby: _Nearby,
+    known: _Known,
+    candidates: int,
+    ahead: NDArray[np.int64],
+) -> None:
+    """Robots looking for a slot at once take their next best in order of distance: a
+    robot with r heard rivals nearer to the slot it lost, or r - 1 heard searchers nearer
+    to the slot it chose (``ahead``), takes its r-th nearest free slot (among its
+    ``candidates`` nearest), not the nearest, which every rival would take too. Without it
+    a herd jumps as one to the next free slot, loses it again one radio round trip later,
+    and so on: under a latency of two control periods 45 of 97 robots were seen claiming
+    one slot (family-2026-085, docs/model.md, "Herds"). With one rival and nobody ahead
+    this is the nearest free slot, as before. Changes ``claims`` in place."""
+    rivals = np.zeros(len(claims), dtype=np.int64)
+    rows = _where(lost)
+    at = np.searchsorted(known.blocked, held_keys[rows], side="left")
+    rivals[rows] = np.searchsorted(known.blocked, held_keys[rows], side="right") - at
+    rivals = np.maximum(rivals, np.where(claims >= 0, ahead + 1, 0))
+    herd = _where(rivals > 1)
+    if len(herd) == 0:
+        return
+    k = np.minimum(nearby.book.sizes[nearby.groups[herd]], candidates)
+    distance, slot, valid = nearby.nearest(herd, k)
+    free = valid & known.free(herd[:, None] * nearby.book.width + slot, distance)
+    seen = np.cumsum(free, axis=1)
+    wanted = np.minimum(rivals[herd], seen[:, -1])  # the r-th free, else the farthest found
+    pick = np.argmax(seen >= wanted[:, None], axis=1)
+    found = wanted > 0
+    claims[herd[found]] = slot[found, pick[found]]
 
 
 def _next_claims(
