@@ -2,10 +2,13 @@
 latency and sensing noise, from the sweeps in sweeps/robustness/.
 
 Usage: python tools/robustness_plot.py RUNS_DIR [--png docs/figures/robustness.png]
+                                      [--baseline IDEAL_SWEEP_DIR]
 RUNS_DIR holds one sweep output per axis (packet_loss/, latency/, sensing/), each from
 ``ehgrn sweep sweeps/robustness/AXIS.toml --out RUNS_DIR/AXIS`` (30 family scenes per
 point). The zero point of every axis is the ideal run (packet_loss = 0, every other field
-0). A run that failed with an error counts as a failure. Prints the table (with the success
+0): the packet-loss sweep's 0.0 rows, or with ``--baseline DIR`` the rows of an ideal sweep
+(e.g. the whole family, ``ehgrn sweep sweeps/family.toml``) for the axis sweeps' scenes. A
+run that failed with an error counts as a failure. Prints the table (with the success
 rate's 95 % Wilson interval) and writes the figure (the interval as error bars).
 """
 
@@ -22,8 +25,13 @@ from ehgrn.sweep.report import wilson_interval
 AXES = {"packet_loss": "packet loss", "latency": "latency (s)", "sensing": "sensing noise (m)"}
 
 
-def curve(folder: Path, axis: str, baseline: list[dict]) -> list[tuple]:
-    rows = pq.read_table(folder / axis / "results.parquet").to_pylist()
+def curve(folder: Path, axis: str, baseline: list[dict], loss: list[dict]) -> list[tuple]:
+    """(value, success rate, mean caged_fraction, runs, 95 % interval) per point of ``axis``;
+    ``loss``: the packet-loss rows (with the zero point)."""
+    if axis == "packet_loss":
+        rows = loss
+    else:
+        rows = pq.read_table(folder / axis / "results.parquet").to_pylist()
     column = f"noise.{axis}"
     points = {0.0: baseline} if axis != "packet_loss" else {}
     for row in rows:
@@ -50,10 +58,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", type=Path)
     parser.add_argument("--png", type=Path, default=Path("docs/figures/robustness.png"))
+    parser.add_argument("--baseline", type=Path, help="an ideal sweep's output: the zero point")
     arguments = parser.parse_args()
     loss = pq.read_table(arguments.runs / "packet_loss" / "results.parquet").to_pylist()
-    baseline = [row for row in loss if float(row["noise.packet_loss"]) == 0.0]
-    curves = {axis: curve(arguments.runs, axis, baseline) for axis in AXES}
+    if arguments.baseline is None:
+        baseline = [row for row in loss if float(row["noise.packet_loss"]) == 0.0]
+    else:
+        scenes = {Path(row["scene"]).name for row in loss}
+        ideal = pq.read_table(arguments.baseline / "results.parquet").to_pylist()
+        baseline = [row for row in ideal if Path(row["scene"]).name in scenes]
+        for row in baseline:
+            row["noise.packet_loss"] = 0.0
+        loss = baseline + loss
+    curves = {axis: curve(arguments.runs, axis, baseline, loss) for axis in AXES}
     print("| axis | value | success rate (95 % interval) | caged_fraction (mean) | runs |")
     print("|---|---|---|---|---|")
     for axis, table in curves.items():

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 from sklearn.cluster import KMeans
+from threadpoolctl import ThreadpoolController
 
 from ehgrn.upper.proteins import Grid
 
@@ -53,10 +54,7 @@ def _choose_clusters(
         return np.zeros(len(sample), dtype=np.int64), sample.mean(axis=0, keepdims=True)
     piece_cost = _costs(sample, pieces, piece_count)
     for k in range(1, min(max_clusters, piece_count) + 1):
-        if k == 1:
-            labels = np.zeros(len(sample), dtype=np.int64)
-        else:
-            labels = KMeans(n_clusters=k, n_init=2, random_state=0).fit(sample).labels_
+        labels = _kmeans_labels(sample, k)
         if _cuts_a_piece(labels, pieces):
             continue
         cluster_of_piece = np.zeros(piece_count, dtype=np.int64)
@@ -65,6 +63,20 @@ def _choose_clusters(
         if np.all(_costs(sample, labels, k) * split_ratio <= held + 1e-12):
             return labels.astype(np.int64), _centres(sample, labels, k)
     return pieces.astype(np.int64), _centres(sample, pieces, piece_count)
+
+
+#: scikit-learn's k-means adds its OpenMP threads' partial sums in whatever order they
+#: finish, so with two threads the same scene could cluster differently from one run to the
+#: next (seen on the Fig. 4 scene from 13.5 s on); one thread makes a run repeat exactly.
+_THREADS = ThreadpoolController()
+
+
+def _kmeans_labels(sample: NDArray, clusters: int) -> NDArray:
+    """k-means labels of ``sample`` (n, 2) into ``clusters``, the same on every run."""
+    if clusters == 1:
+        return np.zeros(len(sample), dtype=np.int64)
+    with _THREADS.limit(limits=1, user_api="openmp"):
+        return KMeans(n_clusters=clusters, n_init=2, random_state=0).fit(sample).labels_
 
 
 def _centres(points: NDArray, labels: NDArray, count: int) -> NDArray:
