@@ -162,3 +162,13 @@ def test_a_sample_where_no_robot_steers_has_a_null_tracking_error():
         _sample(positions, [[1.0, 0.0], [-0.7, 0.0]], active=[False, True]), 0.5, 0.9
     )
     assert stopped["tracking_error"] == 0.0  # the stopped robot's 0.3 m is not counted
+
+
+def test_window_gaps_look_at_robots_within_twice_d_max():
+    """d_max = 0.9: one robot 2.0 m out (inside 3 d_max, outside 2 d_max) leaves the gap
+    at 180 deg open, as ``max_gap_deg`` does (docs/metrics.md)."""
+    from ehgrn.metrics import window_metrics
+
+    ring = [[0.7, 0.0], [0.0, 0.7], [0.0, -0.7], [-2.0, 0.0]]
+    window = window_metrics([_sample(ring, ring)], 2.5, 2.5, 0.5, 0.9, 0.1)
+    assert window["max_gap_deg"] == pytest.approx(180.0)
