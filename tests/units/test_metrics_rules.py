@@ -5,6 +5,8 @@ entrapment >= 0.85, gap <= 90 deg, no obstacle contact, collisions <= 3 per 20 r
 speed <= 1.025 x the cap. Each case sits on one side of one threshold, the rest passing.
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -172,3 +174,49 @@ def test_window_gaps_look_at_robots_within_twice_d_max():
     ring = [[0.7, 0.0], [0.0, 0.7], [0.0, -0.7], [-2.0, 0.0]]
     window = window_metrics([_sample(ring, ring)], 2.5, 2.5, 0.5, 0.9, 0.1)
     assert window["max_gap_deg"] == pytest.approx(180.0)
+
+
+def _ring_sample(time, angles_deg, radius=0.7, extra=()):
+    angles = np.radians(angles_deg)
+    positions = np.vstack([np.column_stack([np.cos(angles), np.sin(angles)]) * radius, *extra])
+    return dataclasses.replace(_sample(positions, positions), time=time)
+
+
+def test_the_caged_fraction_counts_final_samples_with_every_gap_below_ninety_degrees():
+    from ehgrn.metrics import compute_metrics
+
+    samples = [
+        _ring_sample(0.0, [0, 72, 144, 216, 288]),  # caged, but before the final window
+        _ring_sample(6.0, [0, 90, 180, 270]),  # gaps of exactly 90 deg: not caged
+        _ring_sample(7.0, [0, 72, 144, 216, 288]),  # caged
+        # a gap of 144 deg: the robot at 288 deg is 2.0 m out, beyond 2 d_max = 1.8 m
+        _ring_sample(8.0, [0, 72, 144, 216], extra=[[2.0 * np.cos(np.radians(288)),
+                                                     2.0 * np.sin(np.radians(288))]]),
+    ]  # fmt: skip
+    metrics = compute_metrics(samples, "cage", 8.0, 0.5, 0.9, has_obstacles=False)
+    assert metrics["caged_fraction"] == pytest.approx(1 / 3)
+
+
+def test_a_sample_at_exactly_three_quarters_of_the_duration_is_in_the_final_window():
+    from ehgrn.metrics import compute_metrics
+
+    far = [[5.0, 0.0], [-5.0, 0.0]]
+    samples = [
+        _sample(far, far),  # at 2.5 s
+        _ring_sample(6.0, [0, 180]),  # in the band
+        dataclasses.replace(_sample(far, far), time=8.0),
+    ]
+    metrics = compute_metrics(samples, "window", 8.0, 0.5, 0.9, has_obstacles=False)
+    assert metrics["entrapment_ratio"] == 0.5  # the samples at 6 s and 8 s
+
+
+def test_a_wall_time_of_zero_gives_no_real_time_factor():
+    from ehgrn.metrics import compute_metrics
+
+    samples = [_ring_sample(2.0, [0, 180])]
+    assert (
+        compute_metrics(samples, "s", 2.0, 0.5, 0.9, False, wall_time=0.0)["real_time_factor"]
+        is None
+    )
+    timed = compute_metrics(samples, "s", 2.0, 0.5, 0.9, False, wall_time=0.5)
+    assert timed["real_time_factor"] == 4.0 and timed["wall_time"] == 0.5
