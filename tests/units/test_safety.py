@@ -322,3 +322,19 @@ def test_a_fast_obstacle_is_guarded_from_farther():
         limits.append(limit)
     assert limits[0] is None  # first sighting: no speed yet, 1.5 m is beyond 1 m
     assert limits[1] is not None
+
+
+@pytest.mark.parametrize(
+    ("sensing", "window"),
+    [
+        (0.004, 4),  # ceil(4 x 0.4) = 2: never below the noiseless window of 4 steps
+        (0.02, 8),  # twice the noise of 0.01 m, twice the steps
+        (0.2, 20),  # 80 steps asked: at most 20 (1 s at 20 Hz)
+    ],
+)
+def test_the_velocity_window_grows_with_the_sensing_noise_within_four_to_twenty_steps(
+    sensing, window
+):
+    options = SafetyOptions.for_sensing_noise(sensing)
+    assert options.velocity_window == window
+    assert options.margin == pytest.approx(0.08 + 3 * sensing)  # three std beyond 0.08 m
