@@ -51,3 +51,19 @@ def test_a_subsample_labels_every_point_by_its_piece_or_the_nearest_centre():
     labels = cluster_candidates(points, components, 3, 0.3, 41)
     assert labels[41] == labels[40] != labels[0]
     assert len(set(labels[:40])) == 1 and len(set(labels[components == 1])) == 1
+
+
+def test_pieces_the_sample_skips_take_the_nearest_centre_in_the_plane():
+    """82 points sampled every third one (at most 40). At most one cluster allowed, which
+    the rule refuses (one cluster of both pieces costs about 3.7 times the pieces'), so the
+    two sampled pieces are the clusters: piece 0 along x from 0 to 20 m (centre near
+    (9.7, 0)), piece 1 from 23 to 24 m (centre (23.5, 0)). Two single-point pieces fall
+    between samples: (10, -30) is nearer centre 0 (squared 900 against 1082 m^2) and
+    (30, 0) nearer centre 1. The unsampled end of piece 0 near x = 20 m, nearer centre 1,
+    stays in its piece's cluster."""
+    first, second = _segment(0.0, 20.0), _segment(23.0, 24.0)
+    points = np.vstack([first, second[:1], [[10.0, -30.0]], second[1:2], [[30.0, 0.0]], second[2:]])
+    components = np.array([0] * 40 + [1, 2, 1, 3] + [1] * 38)
+    labels = cluster_candidates(points, components, 1, 0.5, 40)
+    expected = [0] * 40 + [1, 0, 1, 1] + [1] * 38
+    assert labels.tolist() == expected
