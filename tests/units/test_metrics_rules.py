@@ -185,9 +185,11 @@ def _ring_sample(time, angles_deg, radius=0.7, extra=()):
 def test_the_caged_fraction_counts_final_samples_with_every_gap_below_ninety_degrees():
     from ehgrn.metrics import compute_metrics
 
+    square = [[0.7, 0.0], [0.0, 0.7], [-0.7, 0.0], [0.0, -0.7]]  # bearings exact in floats
+
     samples = [
         _ring_sample(0.0, [0, 72, 144, 216, 288]),  # caged, but before the final window
-        _ring_sample(6.0, [0, 90, 180, 270]),  # gaps of exactly 90 deg: not caged
+        dataclasses.replace(_sample(square, square), time=6.0),  # gaps of exactly 90 deg
         _ring_sample(7.0, [0, 72, 144, 216, 288]),  # caged
         # a gap of 144 deg: the robot at 288 deg is 2.0 m out, beyond 2 d_max = 1.8 m
         _ring_sample(8.0, [0, 72, 144, 216], extra=[[2.0 * np.cos(np.radians(288)),
