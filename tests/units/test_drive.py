@@ -33,7 +33,7 @@ def test_without_a_hold_distance_a_slot_distance_changes_nothing():
     # 0.2 rad left: forward 0.1 cos 0.2 = 0.09801, yaw 1.2 rad/s, rims -/+ 0.06
     free = _rims(0.2)
     assert free == pytest.approx((0.1 * np.cos(0.2) - 0.06, 0.1 * np.cos(0.2) + 0.06))
-    on_slot = np.array([0.05])
+    on_slot = np.array([0.0])  # on the slot: 0 / 0 if a hold distance of 0 were used
     assert _rims(0.2, slot_distance=on_slot) == pytest.approx(free)
     assert _rims(0.2, slot_distance=on_slot, hold_distance=0.0) == pytest.approx(free)
     assert _rims(0.2, hold_distance=0.5) == pytest.approx(free)  # no slot distances given
@@ -130,3 +130,13 @@ def test_held_at_the_cap_a_robot_turns_first():
     half_turn = 0.05 * GAIN * np.pi / 2
     scale = (CAP + half_turn) / CAP
     assert (left, right) == pytest.approx(((CAP - half_turn) / scale, CAP))
+
+
+def test_a_holding_robot_stopped_from_backing_turns_its_back_toward_the_command():
+    """As above, but the obstacle behind allows no backing at all (low limit 0): held at
+    0 m/s, it turns toward 2.0 - pi rad, -3.425 rad/s, within 0.2 / 0.05 = 4 rad/s."""
+    rims = _rims(
+        2.0, slot_distance=np.array([0.25]), hold_distance=0.5, forward_limits=_limits(0.0, CAP)
+    )
+    yaw = GAIN * (2.0 - np.pi) * 0.5
+    assert rims == pytest.approx((-0.05 * yaw, 0.05 * yaw))
