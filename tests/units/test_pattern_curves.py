@@ -7,7 +7,7 @@ import numpy as np
 from ehgrn.upper.degenerate import degenerate_ring
 from ehgrn.upper.genome import preset
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
-from ehgrn.upper.pattern import generate_patterns
+from ehgrn.upper.pattern import ClusterCache, generate_patterns
 
 PAPER = preset("paper")
 
@@ -38,3 +38,39 @@ def test_two_far_targets_get_a_pattern_each_round_its_own_target():
         distances = np.linalg.norm(pattern.slots - target, axis=1)
         assert len(pattern.slots) == 10
         assert np.all((distances > 2.0) & (distances < 4.0))  # in the paper's band
+
+
+def test_two_targets_sharing_a_grid_get_a_curve_each():
+    """10.5 m apart the targets share one grid (closer than 2 (d_max + sigma) = 10.8 m), and
+    k-means splits the band into two rings: two patterns, each round its own target."""
+    targets = np.array([[0.0, 0.0], [10.5, 0.0]])
+    result = generate_patterns(targets, [], PAPER, 20)
+    assert len(result.clusters) == 1
+    assert sorted(tuple(int(t) for t in p.targets) for p in result.patterns) == [(0,), (1,)]
+    for pattern in result.patterns:
+        distances = np.linalg.norm(pattern.slots - targets[pattern.targets[0]], axis=1)
+        assert len(pattern.slots) == 10 and np.all((distances > 2.0) & (distances < 4.0))
+
+
+def test_a_cache_shared_by_different_options_gives_each_its_own_result():
+    cache = ClusterCache()
+    wide = generate_patterns([[0.0, 0.0]], [], PAPER, 20, cache=cache)
+    options = UpperLayerOptions(candidate_fraction=0.95)
+    narrow = generate_patterns([[0.0, 0.0]], [], PAPER, 20, options=options, cache=cache)
+    alone = generate_patterns([[0.0, 0.0]], [], PAPER, 20, options=options)
+    assert len(narrow.candidate_points) == len(alone.candidate_points)
+    assert len(narrow.candidate_points) < len(wide.candidate_points)
+    assert (cache.hits, cache.misses) == (0, 2)
+    again = generate_patterns([[0.0, 0.0]], [], PAPER, 20, options=options, cache=cache)
+    assert np.array_equal(again.slots, narrow.slots) and cache.hits == 1
+
+
+def test_a_full_cache_drops_its_oldest_result():
+    cache = ClusterCache(size=2)
+    for x in (0.0, 1.0, 2.0):  # three inputs into two places: (0, 0) is dropped
+        generate_patterns([[x, 0.0]], [], PAPER, 20, cache=cache)
+    generate_patterns([[2.0, 0.0]], [], PAPER, 20, cache=cache)
+    generate_patterns([[1.0, 0.0]], [], PAPER, 20, cache=cache)
+    assert (cache.hits, cache.misses) == (2, 3)
+    generate_patterns([[0.0, 0.0]], [], PAPER, 20, cache=cache)
+    assert (cache.hits, cache.misses) == (2, 4)
