@@ -126,3 +126,15 @@ def test_a_view_with_both_is_kept_and_without_either_is_free():
     assert view.center == (1.0, 2.0) and view.width == 8.0
     free = parse_scene(_text(tail=VIEW)).view
     assert free.center is None and free.width is None
+
+
+def test_a_view_width_must_be_positive():
+    assert _refusal(tail=VIEW + "center = [1.0, 2.0]\nwidth = 0.0\n") == (
+        "s.toml: view.width: must be > 0, got 0.0"
+    )
+
+
+def test_a_start_heading_is_no_coordinate_and_has_no_ten_kilometre_limit():
+    rows = "positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 12000.0]]\n"
+    text = _text().replace("spawn = { center = [0.0, -6.0], radius = 1.0 }\n", rows)
+    assert parse_scene(text.replace("count = 4", "count = 2")).robot_count == 2
