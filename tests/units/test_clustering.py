@@ -67,3 +67,28 @@ def test_pieces_the_sample_skips_take_the_nearest_centre_in_the_plane():
     labels = cluster_candidates(points, components, 1, 0.5, 40)
     expected = [0] * 40 + [1, 0, 1, 1] + [1] * 38
     assert labels.tolist() == expected
+
+
+def test_labels_are_integers_also_for_one_piece_and_for_none():
+    assert cluster_candidates(np.zeros((0, 2)), np.zeros(0, int), 3, 0.3, 100).dtype == np.int64
+    one = cluster_candidates(_segment(0.0, 4.0), np.zeros(40, int), 3, 0.3, 100)
+    assert one.dtype == np.int64
+
+
+def test_the_split_rule_is_a_ratio_whatever_the_size_of_the_band():
+    """The case above shrunk 20 times (pieces of 5 cm, 1 cm apart): costs shrink 400 times,
+    the ratio does not, so the verdicts are the same (no absolute tolerance)."""
+    components = np.repeat([0, 1], 40)
+    near = np.vstack([_segment(0.0, 1.0), _segment(1.2, 2.2)]) / 20
+    assert set(cluster_candidates(near, components, 3, 0.1, 100).tolist()) == {0}
+    assert len(set(cluster_candidates(near, components, 3, 0.3, 100).tolist())) == 2
+
+
+def test_two_near_pieces_and_a_far_one_make_two_patterns():
+    """k = 1 fails the rule; k = 2 groups the near pair (0.2 m apart) against the far piece
+    and passes it, before the pieces themselves (k = 3) are tried."""
+    components = np.repeat([0, 1, 2], 40)
+    points = np.vstack([_segment(0.0, 1.0), _segment(1.2, 2.2), _segment(14.0, 15.0)])
+    labels = cluster_candidates(points, components, 3, 0.1, 200)
+    assert len(set(labels[:80].tolist())) == 1 and labels[0] != labels[-1]
+    assert len(set(labels.tolist())) == 2
