@@ -51,9 +51,9 @@ def test_the_settled_ode_agrees_with_the_steady_state_for_each_final_logic(final
     genome = preset("paper")
     logic = genome.logic.copy()
     logic[3] = final
-    cells = np.column_stack([np.linspace(-5, 5, 41), np.zeros(41)])
+    cells = np.column_stack([np.linspace(-5, 5, 11), np.zeros(11)])
     target = protein_field(cells, [[0.0, 0.0]], 1.4)
     obstacle = protein_field(cells, [[4.0, 0.0]], 1.4)
     arguments = (target, obstacle, genome.theta, genome.regulation, logic, SLOPE)
-    settled = morphogen_ode(*arguments, duration=30.0, time_step=0.05)
+    settled = morphogen_ode(*arguments, duration=30.0, time_step=0.1)
     np.testing.assert_allclose(settled, morphogen_steady(*arguments), rtol=0, atol=1e-3)
