@@ -49,3 +49,10 @@ def test_rings_do_not_go_inward_past_d_min_however_many_robots():
     distances = np.linalg.norm(result.slots, axis=1)
     assert len(result.slots) == 300
     assert distances.min() > 1.95 and distances.max() > 4.0
+
+
+def test_when_every_ring_is_full_the_innermost_takes_the_rest():
+    """Equal lengths, 14 robots, capacities 3 and 8: 3 and 7, then ring 1 fills to 8 (not
+    to 11: the rest of its quota is more than it holds), and ring 0 takes the last 3."""
+    shares = _capped_shares(np.array([10.0, 10.0]), np.array([3, 8]), 14)
+    assert shares.tolist() == [6, 8]
