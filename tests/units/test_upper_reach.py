@@ -43,3 +43,14 @@ def test_a_population_s_fields_are_judged_one_by_one():
     morphogen = np.array([[0.1, 0.9, 0.2, 0.1], [0.8, 0.8, 0.8, 0.8], [-0.2, 0.0, -0.1, 0.0]])
     above = np.array([[False, True, False, False], [True, False, False, False], [False, True] * 2])
     assert degenerate(morphogen, above).tolist() == [False, True, True]
+
+
+def test_the_cells_counted_before_a_run_are_those_of_the_grid_made():
+    """7 m margin at 0.1 m: a lone target needs 141 x 141 cells; two 10 m apart 241 x 141.
+    The count (``cluster_cells``, used to refuse a scene) matches ``Grid.covering``."""
+    from ehgrn.upper.grid import cluster_cells, cluster_grid
+
+    scale = SceneScale.of(PatternRequirement(), OPTIONS)
+    for targets, cells in (([[0.0, 0.0]], 141 * 141), ([[0.0, 0.0], [10.0, 0.0]], 241 * 141)):
+        grid = cluster_grid(np.array(targets), scale)
+        assert cluster_cells(np.array(targets), scale) == cells == grid.nx * grid.ny
