@@ -55,5 +55,5 @@ def test_the_settled_ode_agrees_with_the_steady_state_for_each_final_logic(final
     target = protein_field(cells, [[0.0, 0.0]], 1.4)
     obstacle = protein_field(cells, [[4.0, 0.0]], 1.4)
     arguments = (target, obstacle, genome.theta, genome.regulation, logic, SLOPE)
-    settled = morphogen_ode(*arguments, duration=30.0, time_step=0.1)
+    settled = morphogen_ode(*arguments, duration=30.0, time_step=0.25)
     np.testing.assert_allclose(settled, morphogen_steady(*arguments), rtol=0, atol=1e-3)
