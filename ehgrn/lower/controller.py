@@ -19,9 +19,9 @@ from scipy.optimize import linear_sum_assignment
 from ehgrn.lower.claims import (
     UNCLAIMED,
     NeighbourClaims,
+    SlotBook,
     SlotIndex,
-    claim_slots,
-    vouch_vacancies,
+    claim_round,
 )
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
@@ -37,12 +37,16 @@ from ehgrn.lower.messages import (
     run_starts,
     subtree_counts,
 )
-from ehgrn.lower.safety import SafetyLayer, SafetyOptions
+from ehgrn.lower.safety import SafetyLayer, SafetyOptions, neighbour_brake
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.pattern import ClusterCache, Pattern, PatternField, generate_patterns
 
 NO_PATTERN = -1
+
+#: m, the gap beyond body contact a robot keeps to the robots it senses ahead, plus three
+#: sensing standard deviations (``_brake_for_neighbours``)
+NEIGHBOUR_MARGIN = 0.02
 
 #: Slot rules: "claims" (decentralised, ``lower/claims.py``), "assignment" (a central
 #: minimum-total-squared-distance solve over each pattern's holders, for comparison only),
@@ -92,10 +96,13 @@ class ControllerSettings:
     #: s, how long a robot trusts what it last heard (sightings, leader, neighbours' claims)
     message_memory: float = 1.0
     #: rounds the convergecast count must hold still before a leader uses it (it swings
-    #: while the spanning tree rearranges)
+    #: while the spanning tree rearranges), plus twice the radio's latency in rounds
     count_settle_rounds: int = 10
     #: s, a child counts toward its parent's subtree only if heard this recently
     count_memory: float = 0.25
+    #: s, the radio's nominal delay (its spec): a pattern version nobody holds any more is
+    #: kept this long plus ``message_memory``, while messages naming it may still arrive
+    radio_latency: float = 0.0
 
 
 class SwarmController:
@@ -175,9 +182,12 @@ class SwarmController:
                 "position",
             ),
         )
-        self.patterns: dict[int, PatternField] = {}  # by id, only while some robot holds it
+        self.patterns: dict[int, PatternField] = {}  # by id, while held or still in flight
+        self._held_at: dict[int, float] = {}  # s, when each version was last seen held
         self._slot_indices: dict[int, SlotIndex] = {}  # by pattern id, built on first use
         self._slot_table_cache: tuple | None = None  # see _slot_table
+        self._slot_book_cache: tuple | None = None  # see _slot_book
+        self._versions_cache: tuple | None = None  # see _versions
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
         self.pattern_leader: dict[int, int] = {}
         self._next_pattern = 0
@@ -206,7 +216,14 @@ class SwarmController:
         sees_target = np.zeros(self.robot_count, dtype=bool)
         sees_target[sensing.targets.observers] = True
         self.organising = active & sees_target
-        self.election.step(inbox, self.organising, active, now, self.settings.message_memory)
+        self.election.step(
+            inbox,
+            self.organising,
+            active,
+            now,
+            self.settings.message_memory,
+            self.settings.radio_latency,
+        )
         self.memory.update(inbox, now)
         if not active.all():
             self.memory.forget(~active)
@@ -216,9 +233,19 @@ class SwarmController:
         steady = subtree == self.subtree
         self._steady_rounds = np.where(steady, self._steady_rounds + 1, 0)
         self.subtree = subtree
-        settled = self._steady_rounds >= self.settings.count_settle_rounds
+        settled = self._steady_rounds >= self._settle_rounds()
         self.robot_count_estimate[settled] = subtree[settled]
         self._adopt_patterns(inbox, active)
+
+    def _settle_rounds(self) -> int:
+        """Rounds the count must hold still: ``count_settle_rounds`` plus twice the radio's
+        latency in rounds. The convergecast's partial sum grows by one hop of depth per
+        round trip (the heartbeat out, the subtree back: 2 (1 + latency rounds)), so each
+        partial sum lasts that long and must not pass for the whole count."""
+        settings = self.settings
+        return settings.count_settle_rounds + 2 * int(
+            round(settings.radio_latency / settings.control_period)
+        )
 
     def _make_room(self, targets: int, obstacles: int) -> None:
         """Grow the sightings tables if the world holds more targets or obstacles than the
@@ -252,12 +279,7 @@ class SwarmController:
             return
         offered = inbox.fields["pattern"]
         # a version still in flight after every robot moved past it is outdated: dropped
-        ids = np.fromiter(self.patterns, dtype=np.int64, count=len(self.patterns))
-        order = np.argsort(ids)
-        ids = ids[order]
-        leaders_of = np.fromiter(
-            (self.pattern_leader[int(i)] for i in ids), dtype=np.int64, count=len(ids)
-        )
+        ids, leaders_of = self._versions()
         where = np.minimum(np.searchsorted(ids, offered), max(len(ids) - 1, 0))
         known = (ids[where] == offered) if len(ids) else np.zeros(len(offered), dtype=bool)
         heard = known & active[inbox.receivers]
@@ -270,6 +292,16 @@ class SwarmController:
         receivers, offered, stamps = receivers[best], offered[best], stamps[best]
         newer = stamps > self.pattern_stamp[receivers]
         self._hold(receivers[newer], offered[newer], stamps[newer])
+
+    def _versions(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """The pattern copies' ids (ascending) and their leaders, rebuilt only when the set
+        of copies changed."""
+        key = tuple(self.patterns)
+        if self._versions_cache is None or self._versions_cache[0] != key:
+            ids = np.array(sorted(key), dtype=np.int64)
+            leaders = np.array([self.pattern_leader[int(i)] for i in ids], dtype=np.int64)
+            self._versions_cache = (key, (ids, leaders))
+        return self._versions_cache[1]
 
     def _hold(self, robots: NDArray[np.int64], patterns: NDArray[np.int64], stamps) -> None:
         """``robots`` take pattern copies ``patterns``; a robot keeps its claim until then,
@@ -384,14 +416,33 @@ class SwarmController:
         self._forget_unheld()
 
     def _forget_unheld(self) -> None:
-        """Drop patterns no robot holds any more, so a long run keeps only what is in use."""
-        live = set(np.unique(self.pattern_of[self.pattern_of >= 0]).tolist())
+        """Drop patterns no robot holds any more, so a long run keeps only what is in use;
+        but not while a message naming one may still be in flight (``_in_flight``)."""
+        held = set(np.unique(self.pattern_of[self.pattern_of >= 0]).tolist())
+        live = self._in_flight(held)
         for index in [index for index in self.patterns if index not in live]:
             del self.patterns[index]
             del self.pattern_targets[index]
             del self.pattern_leader[index]
             self._slot_indices.pop(index, None)
-        self._cache = {key: index for key, index in self._cache.items() if index in live}
+            self._held_at.pop(index, None)
+        self._cache = {key: index for key, index in self._cache.items() if index in held}
+
+    def _in_flight(self, held: set[int]) -> set[int]:
+        """The versions ``held`` now, and under a radio latency those held within the
+        latency plus the message memory (s; the memory covers the time between two checks):
+        a version dropped sooner is refused by every robot it reaches later, and with a
+        latency of an upper-layer period or more no copy would ever travel a hop
+        (docs/model.md, "Latency"). Without latency a message is read the round after it
+        was sent, before any check, so only held versions are kept. Only held versions are
+        reused for a regeneration with the same inputs: a kept one never changes ids."""
+        if self.settings.radio_latency <= 0:
+            return held
+        now = self._listened_at
+        for index in held:
+            self._held_at[index] = now
+        horizon = now - self.settings.radio_latency - self.settings.message_memory - 1e-9
+        return held | {index for index, at in self._held_at.items() if at >= horizon}
 
     def _pattern_index(
         self,
@@ -477,6 +528,8 @@ class SwarmController:
                 cap,
                 self.settings.control_period,
             )
+        if self.safety is not None:
+            limits = self._brake_for_neighbours(sensing, limits)
         left, right = wheel_speeds(
             velocity,
             sensing.headings,
@@ -492,73 +545,106 @@ class SwarmController:
         right[~sensing.active] = 0.0
         return left, right
 
+    def _brake_for_neighbours(
+        self, sensing: Sensing, limits: tuple[NDArray, NDArray] | None
+    ) -> tuple[NDArray, NDArray]:
+        """The safety layer's forward limits tightened so that no robot drives into a robot
+        it senses (``lower.safety.neighbour_brake``): the D term of Eqs. 15-16 alone let
+        robots crossing the ring under latency run into the ones on it (docs/model.md,
+        "Robot collisions")."""
+        options = self.safety.options
+        return neighbour_brake(
+            sensing.positions,
+            sensing.headings,
+            sensing.neighbours,
+            self.settings.body_radius,
+            NEIGHBOUR_MARGIN + 3.0 * self.settings.sensing_noise,
+            options.gamma,
+            limits,
+        )
+
     def _assign_slots(self, sensing: Sensing) -> None:
         """Each robot steers to the slot it claims on the pattern copy it holds."""
         self.steering_to[:] = np.nan
         holding = (self.pattern_of >= 0) & sensing.active
         rule = self.settings.slot_rule
-        heard = self._heard_claims() if rule == "claims" else None
         self.vacancy[:] = np.nan
-        if heard is not None:
-            # each pattern's claim round sees only the claims its own holders heard
-            listening = holding[heard.receivers]
-            heard_by = dict(_groups(self.pattern_of[heard.receivers], listening))
+        if rule == "claims":
+            self._claim_all(sensing.positions, holding)
+        else:
+            self._assign_centrally(sensing.positions, holding, rule)
+        self._follow_organisers(sensing)
+
+    def _assign_centrally(self, positions: NDArray, holding: NDArray[np.bool_], rule: str) -> None:
+        """The comparison rules, pattern by pattern: "assignment" (one central solve over a
+        pattern's holders) or "nearest" (Eq. 20)."""
         for index, group in _groups(self.pattern_of, holding):
             slots = self._slot_index(int(index)).slots
             if len(slots) == 0:
                 continue
-            if rule == "claims":
-                heard_here = heard.subset(heard_by.get(index, _NO_ROWS))
-                verify = self._verify_range()
-                pattern_before, claim_before = self._held_before
-                steady = (pattern_before[group] == index) & (
-                    claim_before[group] == self.claim[group]
-                )
-                claims, self.swap_with[group] = claim_slots(
-                    sensing.positions,
-                    group,
-                    self.claim[group],
-                    slots,
-                    heard_here,
-                    self.swap_with[group],
-                    steady,
-                    index=self._slot_index(index),
-                    verify=verify,
-                )
-                self.vacancy[group], self.vacancy_hops[group] = vouch_vacancies(
-                    sensing.positions,
-                    group,
-                    claims,
-                    slots,
-                    heard_here,
-                    verify,
-                    index=self._slot_index(index),
-                )
-            elif rule == "assignment":
-                claims = _central_assignment(sensing.positions[group], slots)
+            if rule == "assignment":
+                claims = _central_assignment(positions[group], slots)
             else:
-                _, claims = self._slot_index(index).tree.query(sensing.positions[group])
+                _, claims = self._slot_index(index).tree.query(positions[group])
             self.claim[group] = claims
             given = claims >= 0
             self.steering_to[group[given]] = slots[claims[given]]
-            if rule == "claims":
-                self._steer_unclaimed(sensing.positions, group[~given], int(index))
             self.claim_distance[group] = np.linalg.norm(
-                sensing.positions[group] - slots[np.maximum(claims, 0)], axis=1
+                positions[group] - slots[np.maximum(claims, 0)], axis=1
             )
-        self._follow_organisers(sensing)
+
+    def _claim_all(self, positions: NDArray, holding: NDArray[np.bool_]) -> None:
+        """One claim round over the holders of every pattern copy at once
+        (``claims.claim_round``); a robot left without a claim steers to its nearest slot
+        (Eq. 20) without claiming it, so it stays by the pattern until it learns of a free
+        slot. Holders of a copy without slots keep their state."""
+        robots = np.flatnonzero(holding)
+        held = self.pattern_of[robots]
+        ids, book = self._slot_book(np.unique(held))
+        if book is None:
+            return
+        groups = np.minimum(np.searchsorted(ids, held), len(ids) - 1)
+        member = ids[groups] == held
+        robots, groups, held = robots[member], groups[member], held[member]
+        pattern_before, claim_before = self._held_before
+        steady = (pattern_before[robots] == held) & (claim_before[robots] == self.claim[robots])
+        result = claim_round(
+            positions,
+            robots,
+            groups,
+            self.claim[robots],
+            book,
+            self._heard_claims(),
+            self.swap_with[robots],
+            steady,
+            self._verify_range(),
+        )
+        claims = result.claims
+        self.claim[robots], self.swap_with[robots] = claims, result.proposals
+        self.vacancy[robots], self.vacancy_hops[robots] = result.vacancies, result.vacancy_hops
+        given = claims >= 0
+        self.steering_to[robots[given]] = book.point(groups[given], claims[given])
+        lost = ~given
+        self.steering_to[robots[lost]] = book.point(groups[lost], result.nearest[lost])
+        self.claim_distance[robots] = np.linalg.norm(
+            positions[robots] - book.point(groups, np.maximum(claims, 0)), axis=1
+        )
+
+    def _slot_book(self, ids: NDArray[np.int64]) -> tuple[NDArray[np.int64], SlotBook | None]:
+        """The pattern copies among ``ids`` (ascending) that have slots, and their slots in
+        one book (None: no slots at all), rebuilt only when the set of copies changed."""
+        key = tuple(ids.tolist())
+        if self._slot_book_cache is None or self._slot_book_cache[0] != key:
+            indices = {index: self._slot_index(index) for index in key}
+            kept = [index for index in key if len(indices[index].slots)]
+            book = SlotBook.of([indices[index] for index in kept]) if kept else None
+            self._slot_book_cache = (key, (np.array(kept, dtype=np.int64), book))
+        return self._slot_book_cache[1]
 
     def _verify_range(self) -> float:
         """m: a robot on a slot this near is heard (radio range less r_n, at least r_n)."""
         reach = self.settings.neighbourhood_radius
         return max(self.settings.comm_range - reach, reach)
-
-    def _steer_unclaimed(self, positions: NDArray, robots: NDArray[np.int64], pattern: int) -> None:
-        """A robot left without a claim steers to its nearest slot (Eq. 20) without claiming
-        it, so it stays by the pattern until it learns of a free slot."""
-        if len(robots):
-            _, nearest = self._slot_index(pattern).tree.query(positions[robots])
-            self.steering_to[robots] = self._slot_index(pattern).slots[nearest]
 
     def _heard_claims(self) -> NeighbourClaims:
         memory = self.memory
@@ -603,9 +689,6 @@ class SwarmController:
         observers = np.concatenate([robots.observers, obstacles.observers[near]])
         sources = np.vstack([robots.positions, obstacles.positions[near]])
         return diffusion(positions, observers, sources)
-
-
-_NO_ROWS = np.zeros(0, dtype=np.int64)
 
 
 def _groups(keys: NDArray[np.int64], where: NDArray[np.bool_]):
