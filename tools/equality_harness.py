@@ -6,8 +6,9 @@
 ``record`` runs each scene for ``--seconds`` of simulated time and stores, per scene, every
 control step's actuator commands, claims, steering points and vouched vacancies, the final
 joint positions and patterns held, the number of pattern generations and the radio counts.
-A scene is a name in ``scenes/``, a path to a scene file, or ``swarms-N``: ``tools/bench_sim.py``'s N robots in
-sub-swarms of 20 around their own targets (many pattern groups at once). ``check`` runs
+A scene is a name in ``scenes/``, a path to a scene file, or ``swarms-N``:
+``tools/bench_sim.py``'s N robots in sub-swarms of 20 around their own targets (many
+pattern groups at once). ``check`` runs
 them again and compares: ``IDENTICAL`` (bit for bit) or the largest difference per array.
 Record with the old code (e.g. ``PYTHONPATH=/work/main``), check with the new. Runs use one
 thread for OpenMP and BLAS: scikit-learn's k-means sums its threads' partial results in
