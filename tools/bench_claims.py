@@ -166,28 +166,44 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=30)
     parser.add_argument("--patterns", type=int, nargs="*", default=[])
     arguments = parser.parse_args()
-    print(
-        "| robots | claims round (ms) | rounds to settle | distinct slots | unclaimed |"
-        " central solve (ms) |"
+    _print_row(
+        "robots",
+        "claims round (ms)",
+        "rounds to settle",
+        "distinct slots",
+        "unclaimed",
+        "central solve (ms)",
     )
-    print("|---|---|---|---|---|---|")
     for count in arguments.robots:
         row = bench(count, arguments.rounds)
-        print(
-            f"| {row['robots']} | {row['claims_ms']:.2f} | {row['rounds_to_settle']} | "
-            f"{row['distinct']} | {row['unclaimed']} | {row['central_ms']:.1f} |",
-            flush=True,
+        _print_row(
+            row["robots"],
+            f"{row['claims_ms']:.2f}",
+            row["rounds_to_settle"],
+            row["distinct"],
+            row["unclaimed"],
+            f"{row['central_ms']:.1f}",
+            header=False,
         )
     if arguments.patterns:
-        print("\n| patterns | robots | one round over all (ms) | a round per pattern (ms) |")
-        print("|---|---|---|---|")
+        print()
+        _print_row("patterns", "robots", "one round over all (ms)", "a round per pattern (ms)")
     for groups in arguments.patterns:
         row = bench_patterns(groups, arguments.rounds)
-        print(
-            f"| {row['patterns']} | {row['robots']} | {row['batched_ms']:.2f} | "
-            f"{row['looped_ms']:.2f} |",
-            flush=True,
+        _print_row(
+            row["patterns"],
+            row["robots"],
+            f"{row['batched_ms']:.2f}",
+            f"{row['looped_ms']:.2f}",
+            header=False,
         )
+
+
+def _print_row(*cells: object, header: bool = True) -> None:
+    """One markdown table row; a header row is followed by its rule."""
+    print("| " + " | ".join(map(str, cells)) + " |", flush=True)
+    if header:
+        print("|" + "---|" * len(cells))
 
 
 if __name__ == "__main__":

@@ -205,13 +205,12 @@ def claim_round(
     round: robot ``robots[r]`` holds pattern ``groups[r]`` of ``book``; each pattern's
     holders see only the claims they heard, as if its round ran alone (the same result),
     but the number of array operations does not grow with the number of patterns."""
-    hearing, nearby = _prepare(positions, robots, groups, book, heard)
-    claims, proposals = _claims(
+    claims, proposals, hearing, nearby = _claim_pass(
         positions,
         robots,
+        groups,
         current,
-        nearby,
-        hearing,
+        book,
         heard,
         previous,
         steady,
@@ -240,6 +239,38 @@ def _prepare(
         _Hearing.of(heard, _rows(len(positions), robots), groups, book),
         _Nearby(book, positions[robots], groups),
     )
+
+
+def _claim_pass(
+    positions: NDArray,
+    robots: NDArray[np.int64],
+    groups: NDArray[np.int64],
+    current: NDArray[np.int64],
+    book: SlotBook,
+    heard: NeighbourClaims,
+    previous: NDArray[np.int64],
+    steady: NDArray[np.bool_] | None,
+    verify: float,
+    candidates: int,
+    swap_gain: float,
+) -> tuple[NDArray[np.int64], NDArray[np.int64], _Hearing, _Nearby]:
+    """The claims and swap proposals of one round over ``book``, with what the round heard
+    and its nearest-slot search (``claim_round`` reuses both for the vacancies)."""
+    hearing, nearby = _prepare(positions, robots, groups, book, heard)
+    claims, proposals = _claims(
+        positions,
+        robots,
+        current,
+        nearby,
+        hearing,
+        heard,
+        previous,
+        steady,
+        verify,
+        candidates,
+        swap_gain,
+    )
+    return claims, proposals, hearing, nearby
 
 
 def claim_slots(
@@ -277,15 +308,14 @@ def claim_slots(
         return none, none.copy()
     book = SlotBook.of([index or SlotIndex.of(slots)])
     groups = np.zeros(len(robots), dtype=np.int64)
-    hearing, nearby = _prepare(positions, robots, groups, book, heard)
     if previous is None:
         previous = np.full(len(robots), UNPROPOSED, dtype=np.int64)
-    return _claims(
+    claims, proposals, _, _ = _claim_pass(
         positions,
         robots,
+        groups,
         current,
-        nearby,
-        hearing,
+        book,
         heard,
         previous,
         steady,
@@ -293,6 +323,7 @@ def claim_slots(
         candidates,
         swap_gain,
     )
+    return claims, proposals
 
 
 UNPROPOSED = -1
