@@ -52,6 +52,12 @@ class SafetyOptions:
     spare_speed: float = option(
         0.1, "headings kept while escaping leave this much speed to spare (m/s)"
     )
+    pinch_horizon: float = option(
+        3.0, "two obstacles closing on a robot are looked at this far ahead (s); 0: never"
+    )
+    pinch_share: float = option(
+        0.5, "the pinch asks a robot to leave sideways at most at this share of the cap"
+    )
 
     @classmethod
     def for_sensing_noise(cls, sensing: float) -> SafetyOptions:
@@ -64,6 +70,62 @@ class SafetyOptions:
             return base
         window = int(np.clip(np.ceil(base.velocity_window * sensing / 0.01), 4, 20))
         return cls(margin=base.margin + 3.0 * sensing, velocity_window=window)
+
+
+def pinch_constraint(
+    positions: NDArray,
+    centres: NDArray,
+    radii: NDArray,
+    velocities: NDArray,
+    active: NDArray,
+    body_radius: float,
+    options: SafetyOptions,
+) -> tuple[NDArray, NDArray, NDArray]:
+    """The half-plane that takes a robot out from between its two nearest obstacles before
+    they close on it from opposite sides (where the two barriers of ``barrier_constraints``
+    face each other and no velocity keeps both).
+
+    ``centres`` (N, 2, 2), ``radii`` (N, 2) and ``velocities`` (N, 2, 2) of each robot's two
+    nearest sensed obstacles, ``active`` (N,) where both are sensed. Each obstacle grown by
+    the robot's clearance (``R + r_b + margin``) is a disc; where the two discs overlap or
+    will within ``pinch_horizon`` (their centre distance predicted from the closing speed),
+    the points near the line through the centres within the half-height ``y`` of their
+    overlap (the lens where the two barriers cannot both hold; the widest lens of the
+    distances between now and the horizon) are barred: with ``l`` the robot's distance to
+    that line, the barrier ``h = l - y`` gives ``n . u >= n . v - gamma h``, ``n`` the unit
+    normal from the line to the robot and ``v`` the line's velocity there.
+    Returns normals (N, 2), bounds (N, m/s) and the mask of robots it binds (N,).
+    """
+    grown = radii + body_radius + options.margin
+    axis = centres[:, 1] - centres[:, 0]
+    distance = np.maximum(np.hypot(axis[:, 0], axis[:, 1]), _EPS)
+    unit = axis / distance[:, None]
+    closing = -np.einsum("nd,nd->n", unit, velocities[:, 1] - velocities[:, 0])
+    ahead = distance - options.pinch_horizon * np.maximum(closing, 0.0)
+    first, second = grown[:, 0], grown[:, 1]
+    widest = np.sqrt(np.abs(second**2 - first**2))  # the distance of the widest lens
+    at = np.clip(widest, np.maximum(ahead, np.abs(first - second) + _EPS), distance)
+    foot = (at**2 + first**2 - second**2) / (2.0 * at)  # the lens's chord from centre 0
+    half_height = np.sqrt(np.maximum(first**2 - foot**2, 0.0))
+    across = np.stack([-unit[:, 1], unit[:, 0]], axis=1)
+    offset = positions - centres[:, 0]
+    along = np.einsum("nd,nd->n", offset, unit)
+    lateral = np.einsum("nd,nd->n", offset, across)
+    side = np.where(lateral >= 0.0, 1.0, -1.0)
+    normal = side[:, None] * across
+    share = np.clip(along / distance, 0.0, 1.0)[:, None]
+    line_velocity = (1.0 - share) * velocities[:, 0] + share * velocities[:, 1]
+    binds = (
+        active
+        & (options.pinch_horizon > 0)
+        & (ahead < first + second)
+        & (distance > np.abs(first - second))
+        & (along > np.minimum(foot, 0.0))
+        & (along < np.maximum(foot, distance))
+    )
+    gap = np.abs(lateral) - half_height
+    bound = np.einsum("nd,nd->n", normal, line_velocity) - options.gamma * gap
+    return normal, np.where(binds, bound, -np.inf), binds
 
 
 class ObstacleVelocityEstimator:
@@ -301,19 +363,69 @@ class SafetyLayer:
         routed = route_around(
             velocity[near], normals, gaps, velocities, active, self.options.route_distance
         )
+        planar = filter_velocity(routed, normals, bounds, active, cap)
+        if obstacles > 1:
+            planar = self._out_of_pinch(
+                planar,
+                routed,
+                positions[near],
+                sensed[near],
+                obstacle_radii,
+                obstacle_visible[near],
+                estimates[near],
+                (normals, bounds, active),
+                cap,
+            )
         safe = velocity.copy()
-        safe[near] = keep_in_cone(
-            filter_velocity(routed, normals, bounds, active, cap),
-            normals,
-            bounds,
-            active,
-            cap,
-            self.options.spare_speed,
-        )
+        safe[near] = keep_in_cone(planar, normals, bounds, active, cap, self.options.spare_speed)
         low = np.full(self.robot_count, -np.inf)
         high = np.full(self.robot_count, np.inf)
         low[near], high[near] = forward_limits(headings[near], normals, bounds, active, cap)
         return safe, (low, high)
+
+    def _out_of_pinch(
+        self,
+        planar: NDArray,
+        routed: NDArray,
+        positions: NDArray,
+        sensed: NDArray,
+        obstacle_radii: NDArray,
+        visible: NDArray,
+        estimates: NDArray,
+        barriers: tuple[NDArray, NDArray, NDArray],
+        cap: float,
+    ) -> NDArray:
+        """``planar`` (the filtered command) re-filtered with the pinch constraint of each
+        robot's two nearest sensed obstacles (``pinch_constraint``) where that keeps every
+        barrier too. The pinch looks ahead and only steers: where it and the barriers
+        cannot all hold, the barriers alone decide, and the wheels' forward limits never
+        include it."""
+        offsets = positions[:, None, :] - sensed
+        surface = np.hypot(offsets[..., 0], offsets[..., 1]) - obstacle_radii
+        pair = np.argsort(np.where(visible, surface, np.inf), axis=1)[:, :2]
+        rows = np.arange(len(positions))[:, None]
+        normal, bound, binds = pinch_constraint(
+            positions,
+            sensed[rows, pair],
+            obstacle_radii[pair],
+            estimates[rows, pair],
+            visible[rows, pair].all(axis=1),
+            self.body_radius,
+            self.options,
+        )
+        pinched = np.flatnonzero(binds)
+        if len(pinched) == 0:
+            return planar
+        bound = np.minimum(bound, self.options.pinch_share * cap)
+        normals, bounds, active = (
+            np.concatenate([part[pinched], extra[pinched, None]], axis=1)
+            for part, extra in zip(barriers, (normal, bound, binds), strict=True)
+        )
+        steered = filter_velocity(routed[pinched], normals, bounds, active, cap)
+        keeps = _slack(steered[:, None, :], normals, bounds, active)[:, 0] >= -1e-9
+        out = planar.copy()
+        out[pinched[keeps]] = steered[keeps]
+        return out
 
 
 def neighbour_brake(
