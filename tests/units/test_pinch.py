@@ -91,3 +91,54 @@ def _squeeze(options: SafetyOptions) -> float:
 def test_a_robot_between_obstacles_that_drive_through_each_other_gets_out_untouched():
     assert _squeeze(SafetyOptions()) > 0.05
     assert _squeeze(dataclasses.replace(SafetyOptions(), pinch_horizon=0.0)) < 0.0
+
+
+def _closing_pair(robot, options, steps=6, speed=0.3, start=1.0, radius=0.4):
+    """The filter's command for a robot at rest at ``robot`` after ``steps`` control steps
+    (0.05 s) of two obstacles on the x axis closing at ``speed`` (m/s) each, from +-start."""
+    layer = SafetyLayer(1, BODY, options)
+    for step in range(1, steps + 1):
+        offset = start - speed * 0.05 * step
+        centres = np.array([[-offset, 0.0], [offset, 0.0]])
+        seen = Detections(np.array([0, 0]), np.array([0, 1]), centres, 2)
+        velocity, limits = layer.filter(
+            np.zeros((1, 2)),
+            np.array([robot], float),
+            np.zeros(1),
+            seen,
+            np.array([radius, radius]),
+            0.77,
+            0.05,
+        )
+    return velocity[0], limits
+
+
+def test_the_pinch_asks_at_most_its_share_of_the_cap_and_stays_out_of_the_wheel_limits():
+    # 1.7 m apart after six steps, closing at 0.6 m/s: far from both barriers, but 3 s ahead
+    # the lens is 0.5 m high and the robot 0.02 m off the line: it leaves at half the cap
+    velocity, limits = _closing_pair((0.0, 0.02), SafetyOptions())
+    assert velocity == pytest.approx([0.0, 0.5 * 0.77])
+    off, off_limits = _closing_pair(
+        (0.0, 0.02), dataclasses.replace(SafetyOptions(), pinch_horizon=0.0)
+    )
+    assert off == pytest.approx([0.0, 0.0])
+    assert limits[0] == pytest.approx(off_limits[0]) and limits[1] == pytest.approx(off_limits[1])
+    quarter, _ = _closing_pair((0.0, 0.02), dataclasses.replace(SafetyOptions(), pinch_share=0.25))
+    assert quarter == pytest.approx([0.0, 0.25 * 0.77])
+
+
+def test_where_the_pinch_and_a_barrier_cannot_both_hold_the_barriers_alone_decide():
+    # a robot 0.02 m beyond the barrier of the right one of a pair closing at 0.75 m/s each
+    # (centres at +-1 m after four steps): that barrier asks 0.75 - 2 x 0.02 = 0.71 m/s away
+    # from it, the pinch (capped) 0.385 m/s sideways; together more than the 0.77 m/s cap
+    robot = (1.0 - GROWN - 0.02, 0.02)
+    _, bound, binds = _pinch(robot, ((-1.0, 0.0), (1.0, 0.0)), ((0.75, 0.0), (-0.75, 0.0)))
+    assert binds[0] and bound[0] > 0.5 * 0.77
+    options = dataclasses.replace(SafetyOptions(), route_distance=1e-6)
+    start = 1.0 + 0.75 * 0.05 * 4
+    pinched, _ = _closing_pair(robot, options, steps=4, speed=0.75, start=start)
+    alone, _ = _closing_pair(
+        robot, dataclasses.replace(options, pinch_horizon=0.0), steps=4, speed=0.75, start=start
+    )
+    assert alone[0] < -0.7  # the barrier binds
+    assert pinched == pytest.approx(alone)
