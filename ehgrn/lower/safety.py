@@ -13,7 +13,9 @@ in closed form (a 2-D problem: the optimum is the unconstrained point, a project
 line, a line's crossing with the speed circle, or two lines' crossing; every candidate is
 built for all robots at once and the cheapest feasible kept). A command heading into an
 obstacle is first turned along its surface (``route_distance``), so robots go around
-obstacles rather than stop in front of them.
+obstacles rather than stop in front of them. Two obstacles closing on a robot from
+opposite sides leave no velocity that keeps both barriers once their grown discs overlap;
+``pinch_constraint`` looks ahead and steers the robot sideways out of the lens first.
 
 The differential drive cannot move sideways: the filter also returns, per robot, the
 interval of forward speeds along its present heading that keeps every half-plane
