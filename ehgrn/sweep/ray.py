@@ -87,7 +87,8 @@ class RayExecutor(Executor):
             yield Finished(row, log)
 
     def close(self, interrupted: bool = False) -> None:
-        if interrupted:
-            for reference in self.pending:
-                self.ray.cancel(reference, force=True)
+        """Disconnect, stopping a Ray instance started here. Runs still going need no
+        ``ray.cancel``: the driver's disconnect ends its job, and every raylet kills the
+        job's workers. ``ray.cancel`` would race a task finishing at that moment (Ray 2.60
+        aborts the driver: "Tried to complete task that was not pending", exit 1)."""
         self.ray.shutdown()

@@ -34,12 +34,18 @@ def columns(rows: list[dict], grid_fields: tuple[str, ...]) -> list[str]:
 
 
 def read_rows(directory: str | Path) -> list[dict]:
-    """The rows already in ``DIR/results.parquet`` (none if there is no such file)."""
+    """The rows already in ``DIR/results.parquet`` (none if there is no such file).
+
+    Read through one open file: ``pq.read_table(path)`` opens the path twice (schema, then
+    data), so a running sweep that replaces the file in between gave a footer of one version
+    with the pages of another ("Couldn't deserialize thrift"). An open file keeps its version.
+    """
     path = Path(directory) / RESULTS
     if not path.exists():
         return []
     try:
-        return pq.read_table(path).to_pylist()
+        with pa.OSFile(str(path)) as stream:
+            return pq.read_table(stream).to_pylist()
     except (OSError, pa.ArrowException) as error:
         raise InputError(str(path), "results", f"cannot be read ({error})") from None
 
