@@ -5,6 +5,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -13,7 +14,7 @@ import pytest
 
 from ehgrn.sweep.driver import LOCAL_RAY, run_sweep
 from ehgrn.sweep.report import wilson_interval
-from ehgrn.sweep.results import SCHEMA_VERSION, read_metadata, read_rows
+from ehgrn.sweep.results import SCHEMA_VERSION, Results, read_metadata, read_rows
 from ehgrn.sweep.spec import load_sweep
 from ehgrn.sweep.worker import succeeded
 from tests.conftest import start_cli, wait_for
@@ -212,6 +213,46 @@ def test_an_existing_results_folder_needs_resume(local_sweep):
     result = ehgrn("sweep", sweep, "--out", out)
     assert result.returncode == 2 and "--resume" in result.stderr
     assert (out / "results.parquet").read_bytes() == before
+
+
+def test_rows_read_while_the_sweep_rewrites_its_results_are_one_whole_version(tmp_path):
+    """A reader (a test waiting for rows, sweep-report, --resume) racing the sweep's atomic
+    rewrites sees one version or the other, never the footer of one with the pages of the
+    other (pq.read_table on a path opens it twice: "Couldn't deserialize thrift")."""
+
+    def rows(count: int) -> list[dict]:
+        return [
+            {"run": f"{index:016x}", "seed": index, "error": None, "scene_text": "x" * 40 * count}
+            for index in range(count)
+        ]
+
+    versions = [rows(3), rows(5)]
+    results = Results(tmp_path, "race", (), versions[0])
+    results.write()
+    stop = threading.Event()
+
+    def rewrite() -> None:
+        for index in range(10**6):
+            if stop.is_set():
+                return
+            results.rows = versions[index % 2]
+            results.write()
+
+    keys = ("run", "seed", "error", "scene_text")
+    expected = [[{key: row[key] for key in keys} for row in version] for version in versions]
+    counts = {3: 0, 5: 0}
+    writer = threading.Thread(target=rewrite)
+    writer.start()
+    try:
+        deadline = time.monotonic() + 120.0  # a guard against a hang, not a timing
+        while min(counts.values()) < 100 and time.monotonic() < deadline:
+            read = [{key: row[key] for key in keys} for row in read_rows(tmp_path)]
+            assert read in expected
+            counts[len(read)] += 1
+    finally:
+        stop.set()
+        writer.join()
+    assert min(counts.values()) >= 100, counts
 
 
 def wait_for_rows(out: Path, process: subprocess.Popen, deadline_s: float = 120.0) -> int:
