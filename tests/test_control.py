@@ -38,13 +38,15 @@ def _run(scene):
 
 
 def test_one_robot_reaches_its_slot_and_never_exceeds_the_cap():
-    simulation, metrics = _run(_scene("[[-6.0, -3.0, 0.0]]", speed=0.5))
+    # on its slot (within 0.05 m) from 7.9 s on
+    simulation, metrics = _run(_scene("[[-6.0, -3.0, 0.0]]", duration=12.0, speed=0.5))
     positions, _ = simulation.poses()
     slot = simulation.controller.steering_to[0]
     assert np.linalg.norm(positions[0] - slot) < 0.05
     assert 0.4 < metrics["max_speed"] <= 0.5
 
 
+@pytest.mark.slow  # a scenario: 8 robots for 25 s (they settle at about 22 s)
 def test_robots_converge_onto_the_ring_and_keep_apart():
     starts = "[" + ", ".join(f"[{-7 + 0.6 * i}, -6.0, 1.57]" for i in range(8)) + "]"
     simulation, metrics = _run(_scene(starts, duration=25.0))
@@ -79,8 +81,8 @@ def test_an_obstacle_inside_r_n_pushes_a_robot_off_its_slot():
 
 def test_obstacle_near_a_robot_moves_it_in_the_simulation():
     obstacle = "[[obstacles]]\nradius = 0.3\npath = [[0.0, 0.0, 3.9], [1.0, 0.0, 3.9]]\n"
-    far = _scene("[[0.0, 3.0, 1.57]]", duration=10.0)
-    near = _scene("[[0.0, 3.0, 1.57]]", obstacle, duration=10.0)
+    far = _scene("[[0.0, 3.0, 1.57]]", duration=3.0)  # 3 s: pushed 1.1 m already (10 s: 4 m)
+    near = _scene("[[0.0, 3.0, 1.57]]", obstacle, duration=3.0)
     at_rest, _ = _run(far)
     pushed, metrics = _run(near)
     moved = np.linalg.norm(pushed.poses()[0][0] - at_rest.poses()[0][0])
@@ -162,6 +164,7 @@ def test_claims_and_the_central_solve_give_every_robot_its_own_slot_where_eq20_b
     assert chosen["nearest"] < count
 
 
+@pytest.mark.slow  # a scenario: 15 s of a drifting target, 30 pattern regenerations
 def test_a_long_run_keeps_only_the_patterns_robots_hold():
     scene = parse_scene("""
 name = "drifting"

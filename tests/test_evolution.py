@@ -86,6 +86,18 @@ def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
     assert np.array_equal(resumed.strategy.C, whole.strategy.C)
 
 
+#: The small run whose checkpoint the damage cases spoil (each in a folder of its own).
+DAMAGED_RUN = ["evolve", "--generations", "2", "--popsize", "6", "--parents", "3", "--workers", "1"]
+
+
+@pytest.fixture(scope="module")
+def whole_checkpoint(tmp_path_factory) -> bytes:
+    """The checkpoint of a finished two-generation run, evolved once for every damage case."""
+    out = tmp_path_factory.mktemp("checkpoint") / "evolved.json"
+    assert main([*DAMAGED_RUN, "--out", str(out)]) == 0
+    return out.with_name("evolved.json.checkpoint").read_bytes()
+
+
 @pytest.mark.parametrize(
     "damage",
     [
@@ -96,14 +108,11 @@ def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
         lambda d: d.replace(b'"popsize": 6', b'"popsize": -6'),
     ],
 )
-def test_a_damaged_checkpoint_is_refused_in_one_line(tmp_path, damage, capsys):
+def test_a_damaged_checkpoint_is_refused_in_one_line(tmp_path, damage, capsys, whole_checkpoint):
     out = tmp_path / "evolved.json"
-    arguments = ["evolve", "--generations", "2", "--popsize", "6", "--parents", "3"]
-    arguments += ["--workers", "1", "--out", str(out)]
-    assert main(arguments) == 0
+    arguments = [*DAMAGED_RUN, "--out", str(out)]
     checkpoint = tmp_path / "evolved.json.checkpoint"
-    checkpoint.write_bytes(damage(checkpoint.read_bytes()))
-    out.unlink()
+    checkpoint.write_bytes(damage(whole_checkpoint))
     capsys.readouterr()
     assert main([*arguments[:2], "3", *arguments[3:], "--resume"]) == 2
     error = capsys.readouterr().err
@@ -113,7 +122,7 @@ def test_a_damaged_checkpoint_is_refused_in_one_line(tmp_path, damage, capsys):
 
 def test_saved_result_loads_back_with_the_same_fitness(tmp_path):
     out = tmp_path / "evolved.json"
-    record = evolve_job(6, 24, 12, 5, out, workers=1)
+    record = evolve_job(2, 8, 4, 5, out, workers=1)  # any genome: the file must give it back
     data = json.loads(out.read_text())
     assert {"genome", "fitness", "history", "settings", "training_set", "versions"} <= set(data)
     assert len(data["training_set"]) == len(TRAINING_SET)

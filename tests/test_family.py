@@ -19,12 +19,17 @@ def family(tmp_path_factory):
     return [load_scene(path) for path in write_family(out, 60, seed=5)]
 
 
+def _track(trajectory, times) -> np.ndarray:
+    """(samples, 2) positions at ``times``, all at once (``at`` interpolates arrays too)."""
+    at = np.asarray(trajectory.at(times))
+    return np.broadcast_to(at.T if at.ndim == 2 else at, (len(times), 2))
+
+
 def _closest_approach(scene, obstacle, samples: int = 601) -> float:
     times = np.linspace(0, scene.duration, samples)
-    track = np.array([obstacle.trajectory.at(t) for t in times])
+    track = _track(obstacle.trajectory, times)
     return min(
-        float(np.min(np.linalg.norm(track - np.array([t.at(s) for s in times]), axis=1)))
-        for t in scene.targets
+        float(np.min(np.linalg.norm(track - _track(t, times), axis=1))) for t in scene.targets
     )
 
 
