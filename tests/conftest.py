@@ -36,6 +36,36 @@ position = [0.0, 0.0]
 """
 
 
+SHORT_SCENE = """
+name = "short"
+duration = 4.0
+seed = 3
+[swarm]
+count = 6
+spawn = { center = [0.0, -5.0], radius = 1.0 }
+[[targets]]
+position = [0.0, 0.0]
+[[obstacles]]
+radius = 0.4
+path = [[0.0, 6.0, 4.0], [4.0, 3.0, 4.0]]
+"""
+
+
+@pytest.fixture(scope="session")
+def logged_run(tmp_path_factory):
+    """``ehgrn run`` of SHORT_SCENE with its log, metrics and snapshots at 1 s and 3.5 s:
+    (folder, metrics). Made once for every module that reads it; tests only read it."""
+    from ehgrn.jobs import run_job
+
+    folder = tmp_path_factory.mktemp("run")
+    scene = folder / "short.toml"
+    scene.write_text(SHORT_SCENE)
+    metrics = run_job(
+        scene, folder / "metrics.json", folder / "run.mcap", [1.0, 3.5], folder / "snapshots"
+    )
+    return folder, metrics
+
+
 def default_sigint() -> None:
     """``preexec_fn`` for a CLI the test will Ctrl-C: a shell that starts the suite in the
     background makes its children ignore SIGINT, so give the run a terminal's default."""

@@ -7,7 +7,6 @@ import pytest
 from mcap.reader import make_reader
 
 from tests.conftest import ROOT
-from tests.test_log import logged_run  # noqa: F401 - a fixture: a fresh short run and its log
 
 LAYOUT = ROOT / "docs" / "foxglove" / "ehgrn-layout.json"
 PANEL_TYPES = {"3D", "Plot", "RawMessages", "Table"}
@@ -36,7 +35,7 @@ def _split(path: str, topics: set[str]) -> tuple[str, str]:
     raise AssertionError(f"{path} names no topic of the log ({sorted(topics)})")
 
 
-def test_every_topic_and_field_the_layout_names_is_in_a_fresh_log(logged_run):  # noqa: F811
+def test_every_topic_and_field_the_layout_names_is_in_a_fresh_log(logged_run):
     folder, _ = logged_run
     layout = json.loads(LAYOUT.read_text())
     with open(folder / "run.mcap", "rb") as stream:

@@ -18,28 +18,14 @@ from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
 import ehgrn
-from ehgrn.jobs import metrics_job, replay_job, run_job
+from ehgrn.jobs import metrics_job, replay_job
 from ehgrn.observers.mcap_log import McapLogger
 from ehgrn.scene import load_scene
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import resolve_genome
-from tests.conftest import start_cli, wait_for
+from tests.conftest import SHORT_SCENE, start_cli, wait_for
 
 NODE = Path(__file__).parent / "node"
-
-SHORT_SCENE = """
-name = "short"
-duration = 4.0
-seed = 3
-[swarm]
-count = 6
-spawn = { center = [0.0, -5.0], radius = 1.0 }
-[[targets]]
-position = [0.0, 0.0]
-[[obstacles]]
-radius = 0.4
-path = [[0.0, 6.0, 4.0], [4.0, 3.0, 4.0]]
-"""
 
 #: Long enough (10 h of sim time) that no loaded machine finishes it before the signal lands.
 LONG_SCENE = SHORT_SCENE.replace("duration = 4.0", "duration = 36000.0").replace(
@@ -71,17 +57,6 @@ def node_readers():
             ["npm", "install", "--no-audit", "--no-fund", "--silent"], cwd=NODE, check=True
         )
     return NODE
-
-
-@pytest.fixture(scope="module")
-def logged_run(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("run")
-    scene = folder / "short.toml"
-    scene.write_text(SHORT_SCENE)
-    metrics = run_job(
-        scene, folder / "metrics.json", folder / "run.mcap", [1.0, 3.5], folder / "snapshots"
-    )
-    return folder, metrics
 
 
 @pytest.fixture(scope="module")
