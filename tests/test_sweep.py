@@ -232,11 +232,11 @@ def test_rows_read_while_the_sweep_rewrites_its_results_are_one_whole_version(tm
     stop = threading.Event()
 
     def rewrite() -> None:
-        for index in range(10**6):
-            if stop.is_set():
-                return
+        index = 0
+        while not stop.is_set():
             results.rows = versions[index % 2]
             results.write()
+            index += 1
 
     keys = ("run", "seed", "error", "scene_text")
     expected = [[{key: row[key] for key in keys} for row in version] for version in versions]
