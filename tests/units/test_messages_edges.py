@@ -6,7 +6,9 @@ old, and negative group values on the sort-free path of ``first_per_group``."""
 import numpy as np
 
 from ehgrn.lower.messages import (
+    NOBODY,
     SORT_BELOW,
+    Election,
     GatheredFields,
     Inbox,
     NeighbourMemory,
@@ -107,3 +109,23 @@ def test_negative_groups_within_a_small_range_give_the_rows_a_sort_would_put_fir
     order = np.lexsort((keys, groups))
     starts = np.flatnonzero(np.concatenate([[True], groups[order][1:] != groups[order][:-1]]))
     assert first_per_group(groups, keys).tolist() == order[starts].tolist()
+
+
+def test_an_election_starts_with_nobody_leading_and_no_heartbeat_heard():
+    election = Election.start(3)
+    assert election.leader.tolist() == [NOBODY] * 3 and election.parent.tolist() == [NOBODY] * 3
+    assert election.stamp.tolist() == [-np.inf] * 3 and election.hop.tolist() == [0, 0, 0]
+
+
+def test_a_robot_new_to_the_tree_takes_the_smaller_of_two_equal_parents_whatever_their_order():
+    """Robot 3 has no parent yet; robots 2 and 1 (heard in either order), each one hop from
+    leader 0 with the same heartbeat, offer it the same tree: it takes parent 1, two hops."""
+    for order in ((2, 1), (1, 2)):
+        election = Election.start(4)
+        inbox = Inbox(
+            np.array(order),
+            np.array([3, 3]),
+            {"leader": np.array([0, 0]), "leader_stamp": np.zeros(2), "hop": np.array([1, 1])},
+        )
+        election.step(inbox, np.zeros(4, bool), np.ones(4, bool), 0.05, 1.0)
+        assert election.parent[3] == 1 and election.hop[3] == 2
