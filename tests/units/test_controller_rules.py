@@ -146,6 +146,20 @@ def test_under_the_claims_rule_the_holders_of_every_copy_claim_in_one_round():
     assert np.allclose(controller.steering_to, slots)
 
 
+def test_the_central_rules_solve_each_copy_over_its_own_holders():
+    """Copies 0 and 1, two slots each, 10 m apart; robots 0 and 1 on copy 0's slots, robots
+    2 and 3 on copy 1's: under either central rule each robot gets the slot under it."""
+    for rule in ("assignment", "nearest"):
+        settings = dataclasses.replace(SETTINGS, slot_rule=rule)
+        controller = SwarmController(4, preset("paper"), settings)
+        first, second = _two_slots(controller), _two_slots(controller, 10.0)
+        slots = np.vstack([controller.patterns[first].slots, controller.patterns[second].slots])
+        controller._hold(np.arange(4), np.array([first, first, second, second]), np.zeros(4))
+        _held_still(controller, slots, rounds=1)
+        assert controller.claim.tolist() == [0, 1, 0, 1], rule
+        assert np.allclose(controller.steering_to, slots), rule
+
+
 def test_the_central_rules_leave_a_surplus_robot_out_or_send_it_to_its_nearest_slot():
     """Three robots, a copy with two slots: robots 0 and 1 on them, robot 2 0.3 m from slot
     1. The central solve leaves robot 2 out (no target to steer to); Eq. 20 sends it to slot
