@@ -78,3 +78,12 @@ class Bench:
         self.controller.control_step(sensing)
         self.radio.broadcast(self.round, self.positions, self.active, self.controller.outbox())
         self.round += 1
+
+    def step_until(self, reached, rounds: int = 400) -> None:
+        """Step until ``reached()`` holds, failing after ``rounds`` rounds (a bound in rounds,
+        not in time: a regression that never reaches the state fails instead of hanging)."""
+        for _ in range(rounds):
+            if reached():
+                return
+            self.step()
+        assert reached(), f"not reached within {rounds} rounds"

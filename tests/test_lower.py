@@ -276,8 +276,7 @@ def test_organisers_assign_slots_with_the_least_total_squared_distance(monkeypat
         np.array([[1.0, -1.0]]),
         sensing_range=3.0,
     )
-    while controller.pattern_of.min() < 0:
-        bench.step()
+    bench.step_until(lambda: controller.pattern_of.min() >= 0)
     assert controller.steering_to.tolist() == [[0.0, 2.0], [1.5, 0.0], [2.5, 0.0]]
 
 

@@ -90,8 +90,7 @@ def test_the_controller_never_receives_the_true_pose(monkeypatch):
 def test_a_message_dropped_on_every_link_for_one_round_delays_by_one_round_and_forgets_nothing():
     ideal, dropped = _chain(4), _chain(4)
     for bench in (ideal, dropped):
-        while bench.controller.pattern_of[0] < 0:
-            bench.step()
+        bench.step_until(lambda bench=bench: bench.controller.pattern_of[0] >= 0)
     # the round after the leader holds the pattern: every link loses its message once
     dropped.radio.packet_loss = 1.0
     dropped.step()
@@ -324,7 +323,9 @@ def test_a_far_robot_keeps_its_claim_until_the_new_pattern_reaches_it():
     old_slots = controller.patterns[old].slots
     bench.targets = bench.targets + np.array([[0.0, 0.3]])  # the next tick makes a new version
     rounds_on_old = 0
-    while controller.pattern_of[far] == old:
+    for _ in range(100):  # a bound in rounds: the new copy must arrive
+        if controller.pattern_of[far] != old:
+            break
         kept_slot = controller.steering_to[far].copy()
         assert np.min(np.linalg.norm(old_slots - kept_slot, axis=1)) < 1e-12
         rounds_on_old += int(controller.pattern_of[0] != old)
