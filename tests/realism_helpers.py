@@ -79,9 +79,10 @@ class Bench:
         self.radio.broadcast(self.round, self.positions, self.active, self.controller.outbox())
         self.round += 1
 
-    def step_until(self, reached, rounds: int = 400) -> None:
+    def step_until(self, reached, rounds: int = 100) -> None:
         """Step until ``reached()`` holds, failing after ``rounds`` rounds (a bound in rounds,
-        not in time: a regression that never reaches the state fails instead of hanging)."""
+        not in time: a regression that never reaches the state fails instead of hanging; the
+        benches here hold a pattern after 14 to 17 rounds)."""
         for _ in range(rounds):
             if reached():
                 return
