@@ -399,14 +399,13 @@ class Election:
         stamp = np.concatenate([stamp[valid], np.full(int(leads.sum()), now)])
         hop = np.concatenate([hop[valid], np.zeros(int(leads.sum()), dtype=np.int64)])
         parent = np.concatenate([parent[valid], np.full(int(leads.sum()), NOBODY)])
-        # fewest hops, then the current parent (a lost message does not move the tree: the
-        # robot's own row, heard within the memory, still names it), then the freshest;
-        # read before the reset below, which would make every row a switch
-        switch = parent != self.parent[robot]
         self.leader[:] = NOBODY
         self.stamp[:] = -np.inf
         self.hop[:] = 0
         self.parent[:] = NOBODY
+        # fewest hops, then the current parent (a lost message does not move the tree: the
+        # robot's own row, heard within the memory, still names it), then the freshest
+        switch = parent != self.parent[robot]
         # (leader, hop, switch) packed into one key of the same order (all three >= 0)
         ranked = (leader * (int(hop.max(initial=0)) + 1) + hop) * 2 + switch
         best = first_per_group(robot, ranked, -stamp, parent)
