@@ -142,3 +142,48 @@ def test_where_the_pinch_and_a_barrier_cannot_both_hold_the_barriers_alone_decid
     )
     assert alone[0] < -0.7  # the barrier binds
     assert pinched == pytest.approx(alone)
+
+
+def _filter_steps(robots, centres_at, radii, seen_by, steps=6):
+    """The filter's commands (N, 2) for robots at rest at ``robots`` after ``steps`` control
+    steps; ``centres_at(step)`` gives the obstacles' centres (O, 2), ``seen_by`` (N, O) which
+    robot senses which obstacle."""
+    robots, seen_by = np.array(robots, float), np.array(seen_by, bool)
+    layer = SafetyLayer(len(robots), BODY, SafetyOptions())
+    for step in range(1, steps + 1):
+        observers, items = np.nonzero(seen_by)
+        centres = centres_at(step)
+        detections = Detections(observers, items, centres[items], len(centres))
+        velocity, _ = layer.filter(
+            np.zeros_like(robots),
+            robots,
+            np.zeros(len(robots)),
+            detections,
+            np.array(radii, float),
+            0.77,
+            0.05,
+        )
+    return velocity
+
+
+def _closing_with_a_far_third(step):
+    offset = 1.0 - 0.3 * 0.05 * step
+    return np.array([[0.0, 6.0], [-offset, 0.0], [offset, 0.0]])
+
+
+def test_the_pinch_takes_the_two_nearest_of_three_sensed_obstacles():
+    # the far, still obstacle comes first in the list: the pair is the two closing ones
+    velocity = _filter_steps([(0.0, 0.02)], _closing_with_a_far_third, [0.4] * 3, [[1, 1, 1]])
+    assert velocity[0] == pytest.approx([0.0, 0.5 * 0.77])
+
+
+def test_each_robot_is_pinched_only_if_it_senses_both_obstacles():
+    # robot 0 senses the closing pair, robot 1 (as placed) only one of them
+    velocity = _filter_steps(
+        [(0.0, 0.02), (0.0, -0.02)],
+        _closing_with_a_far_third,
+        [0.4] * 3,
+        [[0, 1, 1], [0, 1, 0]],
+    )
+    assert velocity[0] == pytest.approx([0.0, 0.5 * 0.77])
+    assert velocity[1] == pytest.approx([0.0, 0.0])
