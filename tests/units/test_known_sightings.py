@@ -31,3 +31,12 @@ def test_a_broadcast_knowing_nothing_stacks_as_rows_without_entries():
     both = KnownSightings.stack([empty, known, empty])
     assert len(both) == 3 and both.starts.tolist() == [0, 0, 2, 2]
     assert both.items.tolist() == [0, 1] and both.stamps.tolist() == [5.0, 6.0]
+
+
+def test_one_broadcast_stacks_as_itself():
+    # the radio stacks only when several rounds are due, but a stack of one is that table
+    a = _part([[-INF, 1.0], [2.0, 3.0]], [[[0, 0], [1, 1]], [[2, 2], [3, 3]]])
+    one = KnownSightings.stack([a])
+    assert len(one) == 2 and one.starts.tolist() == a.starts.tolist() == [0, 1, 3]
+    assert one.items.tolist() == [1, 0, 1] and one.stamps.tolist() == [1.0, 2.0, 3.0]
+    assert one.positions.tolist() == [[1, 1], [2, 2], [3, 3]]
