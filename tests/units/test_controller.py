@@ -539,7 +539,8 @@ def test_the_outbox_names_the_claimed_slot_of_each_copy_held_also_one_made_later
 def test_a_surplus_robot_under_the_claims_rule_steers_to_its_nearest_slot_unclaimed():
     """Three robots hold a copy with two slots (no target in sight, so nobody regenerates).
     Everyone hears everyone (20 m radio). Robots 0 and 1 sit on the slots and keep them;
-    robot 2, 0.3 m from slot 1, claims nothing and steers to slot 1, its nearest."""
+    robot 2, 0.3 m from slot 1, claims nothing and steers to slot 1, its nearest. Its
+    broadcast claim is no point and no distance; the others broadcast their slots from 0 m."""
     settings = dataclasses.replace(SETTINGS, slot_rule="claims")
     controller = SwarmController(3, preset("paper"), settings)
     none = np.zeros((0, 2))
@@ -554,3 +555,7 @@ def test_a_surplus_robot_under_the_claims_rule_steers_to_its_nearest_slot_unclai
     assert controller.pattern_of.tolist() == [two, two, two]
     assert controller.claim.tolist() == [0, 1, UNCLAIMED]
     assert np.allclose(controller.steering_to, slots[[0, 1, 1]])
+    outbox = controller.outbox()
+    assert np.allclose(outbox["claim"][:2], slots)
+    assert np.all(np.isnan(outbox["claim"][2]))
+    assert outbox["claim_distance"].tolist() == [0.0, 0.0, np.inf]

@@ -17,28 +17,6 @@ from ..realism_helpers import SETTINGS, Bench
 CLAIMS = dataclasses.replace(SETTINGS, slot_rule="claims")
 
 
-def test_a_holder_left_unclaimed_broadcasts_no_claim():
-    """Three robots hold a copy with two slots; robots 0 and 1 sit on them, robot 2 (0.3 m
-    from slot 1) is left unclaimed. Its broadcast claim is no point and no distance; the
-    others broadcast their slots from 0 m."""
-    controller = SwarmController(3, preset("paper"), CLAIMS)
-    none = np.zeros((0, 2))
-    two = controller._pattern_index(np.array([[0.0, 0.0]]), none, 2, np.array([0]), 0)
-    slots = controller.patterns[two].slots
-    positions = np.vstack([slots, slots[1] + [0.3, 0.0]])
-    controller.positions = positions.copy()
-    controller._hold(np.arange(3), np.full(3, two), np.zeros(3))
-    bench = Bench(controller, positions, np.array([[50.0, 50.0]]), comm_range=20.0)
-    bench.round = 1  # no upper-layer tick
-    for _ in range(6):
-        bench.step()
-    assert controller.claim.tolist() == [0, 1, UNCLAIMED]
-    outbox = controller.outbox()
-    assert np.allclose(outbox["claim"][:2], slots)
-    assert np.all(np.isnan(outbox["claim"][2]))
-    assert outbox["claim_distance"].tolist() == [0.0, 0.0, np.inf]
-
-
 def _in_flight(latency, held_at, now=10.0, held=(7,)):
     settings = dataclasses.replace(SETTINGS, radio_latency=latency, message_memory=1.0)
     controller = SwarmController(2, preset("paper"), settings)
