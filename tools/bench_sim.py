@@ -1,7 +1,7 @@
 """Benchmark the full simulation loop against bare ``mj_step`` on the same model, in one run.
 
     python tools/bench_sim.py [--seconds 20] [--robots 20,100,1000,5000] [--spacing 0.4]
-                              [--control-hz HZ] [--upper-hz HZ]
+                              [--physics-hz HZ] [--control-hz HZ] [--upper-hz HZ]
 
 Cases, each in its own process (so that its peak memory is its own):
 
@@ -157,10 +157,13 @@ def _case(kind: str, count: int, seconds: float) -> Scene:
     return load_scene(ROOT / "scenes" / "fig4_two_targets_moving_obstacle.toml")
 
 
-def _with_rates(scene: Scene, control: float | None, upper: float | None) -> Scene:
-    """``scene`` with its control and upper-layer rates (Hz) replaced where given."""
+def _with_rates(
+    scene: Scene, physics: float | None, control: float | None, upper: float | None
+) -> Scene:
+    """``scene`` with its physics, control and upper-layer rates (Hz) replaced where given."""
     rates = replace(
         scene.rates,
+        physics=physics or scene.rates.physics,
         control=control or scene.rates.control,
         upper=upper or scene.rates.upper,
     )
@@ -189,6 +192,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="sim seconds per case")
     parser.add_argument("--robots", default="20,100,1000,5000", help="sub-swarm sizes")
     parser.add_argument("--spacing", type=float, default=0.4, help="m between ring slots")
+    parser.add_argument("--physics-hz", type=float, help="physics rate of every case")
     parser.add_argument("--control-hz", type=float, help="control rate of every case")
     parser.add_argument("--upper-hz", type=float, help="upper-layer rate of every case")
     parser.add_argument(
@@ -199,6 +203,7 @@ def main() -> None:
     rates = [
         f"--{name}={value}"
         for name, value in (
+            ("physics-hz", arguments.physics_hz),
             ("control-hz", arguments.control_hz),
             ("upper-hz", arguments.upper_hz),
             ("slot-rule", arguments.slot_rule),
@@ -209,7 +214,7 @@ def main() -> None:
         kind, count, seconds = arguments.case.split(":")
         generate_patterns([[0.0, 0.0]], [], preset("default"), 20)  # one-off start-up costs
         scene = _case(kind, int(count), float(seconds))
-        scene = _with_rates(scene, arguments.control_hz, arguments.upper_hz)
+        scene = _with_rates(scene, arguments.physics_hz, arguments.control_hz, arguments.upper_hz)
         scene = _with_slot_rule(scene, arguments.slot_rule)
         print(json.dumps(measure(scene)))
         return

@@ -2,7 +2,7 @@
 
     python tools/model_fidelity.py [--robots 400]
 
-For each base (free, planar) and rate (200, 100 Hz): the four probes of
+For each base (free, planar) and rate (200, 100 Hz; planar also 80 Hz): the five probes of
 ``ehgrn.sim.fidelity`` (straight drive, turn in place, head-on crash, push by an obstacle)
 and the bare ``mj_step`` cost of a grid of robots under random wheel commands
 (microseconds per robot per simulated second), with MuJoCo's sleeping off and on.
@@ -21,7 +21,13 @@ from ehgrn.scene import Physics, Rates, parse_scene
 from ehgrn.sim.arena import build_arena
 from ehgrn.sim.fidelity import PROBES
 
-VARIANTS = [("free", 200.0), ("free", 100.0), ("planar", 200.0), ("planar", 100.0)]
+VARIANTS = [
+    ("free", 200.0),
+    ("free", 100.0),
+    ("planar", 200.0),
+    ("planar", 100.0),
+    ("planar", 80.0),
+]
 
 
 def cost(base: str, physics_hz: float, robots: int, sleep: bool, seconds: float = 2.0) -> float:

@@ -1,8 +1,11 @@
-"""Fidelity probes of the robot model: four short manoeuvres on bare MuJoCo, for any base and
+"""Fidelity probes of the robot model: five short manoeuvres on bare MuJoCo, for any base and
 physics rate, so that a faster model can be compared with the reference (free base, 200 Hz).
 
 - ``straight``: both wheels at 0.78 m/s rim speed for 2 s, then stopped for 50 ms and
   driven again (a control period's step in the command);
+- ``slow_start``: both wheels from rest to the e-puck profile's largest rim command
+  (0.103 m/s) for 1 s, where the torque limit does not bind and only the servo and the
+  contact shape the start;
 - ``turn``: wheels at -/+0.2 m/s (turn in place) for 2 s;
 - ``crash``: two robots 0.6 m apart drive head-on at 0.78 m/s and keep pushing;
 - ``push``: a 0.5 m obstacle moving at 0.6 m/s runs into a robot whose wheels hold still.
@@ -22,6 +25,7 @@ from ehgrn.scene import Physics, Rates, Scene, parse_scene
 from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build_arena
 
 RIM_SPEED = 0.78  # m/s, the controller's largest rim command (0.98 x the 0.8 m/s cap)
+SLOW_RIM_SPEED = 0.103  # m/s, the e-puck profile's largest rim command (0.8 x 0.129 m/s)
 TURN_RIM_SPEED = 0.2  # m/s
 OBSTACLE_SPEED = 0.6  # m/s, the paper's moving obstacle
 OBSTACLE_RADIUS = 0.5  # m
@@ -104,6 +108,18 @@ def straight(base: str, physics_hz: float) -> dict[str, float]:
     }
 
 
+def slow_start(base: str, physics_hz: float) -> dict[str, float]:
+    """Fastest body speed against the rim speed over 1 s from rest at e-puck rim speed."""
+    arena, data, _ = _world([[0.0, 0.0, 0.0]], base, physics_hz)
+    mujoco.mj_step(arena.model, data, int(0.5 * physics_hz))  # settle on the floor
+    _drive(arena, data, SLOW_RIM_SPEED, SLOW_RIM_SPEED)
+    peak = 0.0
+    for _ in range(int(physics_hz)):
+        mujoco.mj_step(arena.model, data)
+        peak = max(peak, float(np.hypot(*arena.planar_velocities(data.qvel)[0])))
+    return {"start_peak_ratio": peak / SLOW_RIM_SPEED, "warnings": _warnings(data)}
+
+
 def turn(base: str, physics_hz: float) -> dict[str, float]:
     """Mean yaw rate over the second second against the ideal 2 v / axle; centre drift."""
     arena, data, _ = _world([[0.0, 0.0, 0.0]], base, physics_hz)
@@ -179,4 +195,10 @@ def push(base: str, physics_hz: float) -> dict[str, float]:
     }
 
 
-PROBES = {"straight": straight, "turn": turn, "crash": crash, "push": push}
+PROBES = {
+    "straight": straight,
+    "slow_start": slow_start,
+    "turn": turn,
+    "crash": crash,
+    "push": push,
+}
