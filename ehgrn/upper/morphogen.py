@@ -2,7 +2,9 @@
 
 Steady state by default: every gene of Eqs. 9-11 settled, ``y = steady(inputs)``. The ODE
 mode integrates the same network in time, gene by gene, and agrees with the steady state
-once settled (a test holds it to 1e-3).
+once settled (a test holds it to 1e-3). ``morphogen_settled`` is the steady state of one
+genome with AND/OR gates over a flat field, computed by ``morphogen_kernels`` with the
+target protein's share of the work (``TargetTerms``) kept between fields.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.upper import morphogen_kernels as kernels
 from ehgrn.upper import motifs
 from ehgrn.upper.motifs import Logic
 
@@ -100,6 +103,97 @@ def morphogen_steady(
     return _combine_three(
         regulated, _expand(theta[..., 12], ndim), _expand(logic[..., 3], ndim), slope
     )
+
+
+class TargetTerms:
+    """What the settled field of one genome (AND/OR gates) takes from the target protein p1
+    (C,) alone: the tanh values of the regulations of g1..g3's internal genes by p1, and,
+    once asked for a second time, the field where no obstacle protein reaches (M with
+    p2 = 0 in every cell). A field then computes only the cells whose obstacle regulations'
+    tanh arguments differ from those at p2 = 0 and takes the rest from that field: the same
+    operations on the same values give the same bits."""
+
+    def __init__(
+        self,
+        target_protein: FloatArray,
+        theta: NDArray,
+        regulation: NDArray,
+        logic: NDArray,
+        slope: float,
+    ) -> None:
+        logic = np.asarray(logic)
+        if np.any(logic == Logic.XOR):
+            raise ValueError("TargetTerms serves AND/OR gates only")
+        theta = np.asarray(theta, dtype=float)
+        sign = 1.0 - 2.0 * np.asarray(regulation)
+        self.slope = float(slope)
+        self.obstacle = (np.ascontiguousarray(theta[1:6:2]), np.ascontiguousarray(sign[1:6:2]))
+        self.gates = (np.ascontiguousarray(theta[6:9]), logic[:3] == Logic.OR)
+        self.feedback = (np.ascontiguousarray(theta[9:12]), np.ascontiguousarray(sign[6:9]))
+        self.morphogen = (float(theta[12]), bool(logic[3] == Logic.OR))
+        target_protein = np.asarray(target_protein, dtype=float)
+        self.all_cells = np.arange(target_protein.size)
+        self.target_hyperbolic = np.tanh(
+            kernels.regulation_arguments(
+                target_protein,
+                self.all_cells,
+                np.ascontiguousarray(theta[0:6:2]),
+                np.ascontiguousarray(sign[0:6:2]),
+                self.slope,
+            )
+        )
+        self.free_arguments = self.obstacle_arguments(np.zeros(1), np.zeros(1, dtype=np.int64))
+        self.free_arguments = self.free_arguments[:, 0].copy()
+        self.uses = 0
+        self._free_field: FloatArray | None = None
+
+    def obstacle_arguments(self, obstacle_protein: FloatArray, cells: NDArray) -> FloatArray:
+        """tanh arguments (3, len(cells)) of the internal genes' regulations by p2 (C,)."""
+        return kernels.regulation_arguments(obstacle_protein, cells, *self.obstacle, self.slope)
+
+    def free_field(self) -> FloatArray | None:
+        """M with no obstacle protein, (C,) read-only; None on the first use (a one-off
+        field would pay for it and not use it)."""
+        self.uses += 1
+        if self._free_field is None and self.uses > 1:
+            cells = len(self.all_cells)
+            free = np.repeat(np.tanh(self.free_arguments)[:, None], cells, axis=1)
+            self._free_field = np.empty(cells)
+            self.settle(self.all_cells, free, self._free_field)
+            self._free_field.flags.writeable = False
+        return self._free_field
+
+    def settle(self, cells: NDArray, obstacle_hyperbolic: FloatArray, out: FloatArray) -> None:
+        """Write M to ``out`` (C,) at ``cells`` from the tanh values (3, len(cells)) of the
+        obstacle's internal genes (Eqs. 4-5, 9-11)."""
+        gates = kernels.gate_arguments(
+            self.target_hyperbolic, cells, obstacle_hyperbolic, *self.gates, self.slope
+        )
+        np.tanh(gates, out=gates)
+        feedback = kernels.feedback_arguments(gates, *self.feedback, self.slope)
+        np.tanh(feedback, out=feedback)
+        morphogen = kernels.morphogen_argument(feedback, *self.morphogen, self.slope)
+        np.tanh(morphogen, out=morphogen)
+        kernels.finish_sigmoid(morphogen, cells, out)
+
+
+def morphogen_settled(obstacle_protein: FloatArray, terms: TargetTerms) -> FloatArray:
+    """``morphogen_steady`` of the genome and target protein of ``terms`` and the obstacle
+    protein p2 (C,): the same field, bit for bit."""
+    obstacle_protein = np.asarray(obstacle_protein, dtype=float)
+    free = terms.free_field()
+    if free is None:
+        cells = terms.all_cells
+        morphogen = np.empty(len(cells))
+    else:
+        cells = kernels.differing_cells(
+            obstacle_protein, *terms.obstacle, terms.slope, terms.free_arguments
+        )
+        morphogen = free.copy()
+    if len(cells):
+        arguments = terms.obstacle_arguments(obstacle_protein, cells)
+        terms.settle(cells, np.tanh(arguments, out=arguments), morphogen)
+    return morphogen
 
 
 def morphogen_ode(

@@ -25,7 +25,8 @@ from ehgrn.upper.degenerate import degenerate_ring
 from ehgrn.upper.fitness import fitness
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.grid import SceneScale, cluster_grid, nearby_obstacles, target_clusters
-from ehgrn.upper.morphogen import morphogen_steady
+from ehgrn.upper.morphogen import TargetTerms, morphogen_settled, morphogen_steady
+from ehgrn.upper.motifs import Logic
 from ehgrn.upper.nurbs import PatternCurve, fit_curve, ordered_band
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.proteins import Grid, protein_on_grid
@@ -183,14 +184,27 @@ def morphogen_field(
         grid = cluster_grid(targets, scale)
     elif not np.all(grid.contains(targets)):
         raise ValueError("a target lies outside the given grid")
-    morphogen = morphogen_steady(
-        _target_protein(grid, targets.tobytes(), scale.target_sigma),
-        protein_on_grid(grid, obstacles, scale.obstacle_sigma),
-        genome.theta,
-        genome.regulation,
-        genome.logic,
-        options.slope,
-    )
+    obstacle_protein = protein_on_grid(grid, obstacles, scale.obstacle_sigma)
+    if np.any(genome.logic == Logic.XOR):
+        morphogen = morphogen_steady(
+            _target_protein(grid, targets.tobytes(), scale.target_sigma),
+            obstacle_protein,
+            genome.theta,
+            genome.regulation,
+            genome.logic,
+            options.slope,
+        )
+    else:
+        terms = _target_terms(
+            grid,
+            targets.tobytes(),
+            scale.target_sigma,
+            genome.theta.tobytes(),
+            genome.regulation.tobytes(),
+            genome.logic.tobytes(),
+            options.slope,
+        )
+        morphogen = morphogen_settled(obstacle_protein, terms)
     return grid, morphogen
 
 
@@ -201,6 +215,27 @@ def _target_protein(grid: Grid, targets: bytes, sigma: float) -> NDArray:
     protein = protein_on_grid(grid, np.frombuffer(targets, dtype=float).reshape(-1, 2), sigma)
     protein.flags.writeable = False
     return protein
+
+
+@lru_cache(maxsize=16)
+def _target_terms(
+    grid: Grid,
+    targets: bytes,
+    sigma: float,
+    theta: bytes,
+    regulation: bytes,
+    logic: bytes,
+    slope: float,
+) -> TargetTerms:
+    """The ``TargetTerms`` of p1 on ``grid`` and a genome (all given as bytes), shared by
+    the regenerations whose targets did not move."""
+    return TargetTerms(
+        _target_protein(grid, targets, sigma),
+        np.frombuffer(theta, dtype=float),
+        np.frombuffer(regulation, dtype=np.int64),
+        np.frombuffer(logic, dtype=np.int64),
+        slope,
+    )
 
 
 def generate_patterns(
