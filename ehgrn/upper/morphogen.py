@@ -132,11 +132,11 @@ class TargetTerms:
         self.feedback = (np.ascontiguousarray(theta[9:12]), np.ascontiguousarray(sign[6:9]))
         self.morphogen = (float(theta[12]), bool(logic[3] == Logic.OR))
         target_protein = np.asarray(target_protein, dtype=float)
-        self.all_cells = np.arange(target_protein.size)
+        self.cells = target_protein.size
         self.target_hyperbolic = np.tanh(
             kernels.regulation_arguments(
                 target_protein,
-                self.all_cells,
+                np.arange(self.cells),
                 np.ascontiguousarray(theta[0:6:2]),
                 np.ascontiguousarray(sign[0:6:2]),
                 self.slope,
@@ -156,10 +156,9 @@ class TargetTerms:
         field would pay for it and not use it)."""
         self.uses += 1
         if self._free_field is None and self.uses > 1:
-            cells = len(self.all_cells)
-            free = np.repeat(np.tanh(self.free_arguments)[:, None], cells, axis=1)
-            self._free_field = np.empty(cells)
-            self.settle(self.all_cells, free, self._free_field)
+            free = np.repeat(np.tanh(self.free_arguments)[:, None], self.cells, axis=1)
+            self._free_field = np.empty(self.cells)
+            self.settle(np.arange(self.cells), free, self._free_field)
             self._free_field.flags.writeable = False
         return self._free_field
 
@@ -183,8 +182,8 @@ def morphogen_settled(obstacle_protein: FloatArray, terms: TargetTerms) -> Float
     obstacle_protein = np.asarray(obstacle_protein, dtype=float)
     free = terms.free_field()
     if free is None:
-        cells = terms.all_cells
-        morphogen = np.empty(len(cells))
+        cells = np.arange(terms.cells)
+        morphogen = np.empty(terms.cells)
     else:
         cells = kernels.differing_cells(
             obstacle_protein, *terms.obstacle, terms.slope, terms.free_arguments

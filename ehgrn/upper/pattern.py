@@ -195,15 +195,7 @@ def morphogen_field(
             options.slope,
         )
     else:
-        terms = _target_terms(
-            grid,
-            targets.tobytes(),
-            scale.target_sigma,
-            genome.theta.tobytes(),
-            genome.regulation.tobytes(),
-            genome.logic.tobytes(),
-            options.slope,
-        )
+        terms = _target_terms(grid, targets, scale.target_sigma, genome, options.slope)
         morphogen = morphogen_settled(obstacle_protein, terms)
     return grid, morphogen
 
@@ -217,25 +209,37 @@ def _target_protein(grid: Grid, targets: bytes, sigma: float) -> NDArray:
     return protein
 
 
-@lru_cache(maxsize=16)
+#: Cells the kept ``TargetTerms`` may hold in all (four float64 values per cell, 32 MB).
+TARGET_TERMS_CELLS = 1_000_000
+_TARGET_TERMS: OrderedDict[tuple, TargetTerms] = OrderedDict()
+
+
 def _target_terms(
-    grid: Grid,
-    targets: bytes,
-    sigma: float,
-    theta: bytes,
-    regulation: bytes,
-    logic: bytes,
-    slope: float,
+    grid: Grid, targets: NDArray, sigma: float, genome: Genome, slope: float
 ) -> TargetTerms:
-    """The ``TargetTerms`` of p1 on ``grid`` and a genome (all given as bytes), shared by
-    the regenerations whose targets did not move."""
-    return TargetTerms(
-        _target_protein(grid, targets, sigma),
-        np.frombuffer(theta, dtype=float),
-        np.frombuffer(regulation, dtype=np.int64),
-        np.frombuffer(logic, dtype=np.int64),
+    """The ``TargetTerms`` of p1 on ``grid`` and ``genome``, shared by the regenerations
+    whose targets did not move; the least recently used go first beyond
+    ``TARGET_TERMS_CELLS``."""
+    key = (
+        grid,
+        targets.tobytes(),
+        sigma,
+        genome.theta.tobytes(),
+        genome.regulation.tobytes(),
+        genome.logic.tobytes(),
         slope,
     )
+    terms = _TARGET_TERMS.get(key)
+    if terms is not None:
+        _TARGET_TERMS.move_to_end(key)
+        return terms
+    protein = _target_protein(grid, key[1], sigma)
+    terms = TargetTerms(protein, genome.theta, genome.regulation, genome.logic, slope)
+    _TARGET_TERMS[key] = terms
+    held = sum(kept.cells for kept in _TARGET_TERMS.values())
+    while len(_TARGET_TERMS) > 1 and held > TARGET_TERMS_CELLS:
+        held -= _TARGET_TERMS.popitem(last=False)[1].cells
+    return terms
 
 
 def generate_patterns(

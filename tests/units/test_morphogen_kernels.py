@@ -1,11 +1,13 @@
 """The compiled settled field (``morphogen_kernels``, ``TargetTerms``, ``morphogen_settled``)
 against the array code it replaced (``motifs``, ``morphogen_steady``), bit for bit."""
 
+from collections import OrderedDict
+
 import numpy as np
 import pytest
 
 from ehgrn.upper import morphogen_kernels as kernels
-from ehgrn.upper import motifs
+from ehgrn.upper import motifs, pattern
 from ehgrn.upper.genome import Genome, preset
 from ehgrn.upper.morphogen import TargetTerms, morphogen_settled, morphogen_steady
 from ehgrn.upper.motifs import Logic
@@ -191,3 +193,27 @@ def test_the_morphogen_field_of_a_grid_is_morphogen_steadys_while_an_obstacle_pa
             options.slope,
         )
         assert _same(morphogen, old)
+
+
+def test_the_kept_target_terms_hold_at_most_their_cells_and_the_newest_always(monkeypatch):
+    monkeypatch.setattr(pattern, "_TARGET_TERMS", OrderedDict())
+    monkeypatch.setattr(pattern, "TARGET_TERMS_CELLS", 3000)
+    genome, options = preset("default"), UpperLayerOptions(resolution=0.25)
+    for step in range(5):
+        targets = np.array([[0.1 * step, 0.0]])
+        grid, morphogen = morphogen_field(targets, np.zeros((0, 2)), genome, options)
+        assert grid.nx * grid.ny == 3249  # beyond the budget alone: only the newest is kept
+        assert len(pattern._TARGET_TERMS) == 1
+        old = morphogen_steady(
+            protein_on_grid(grid, targets, 1.4),
+            np.zeros(grid.nx * grid.ny),
+            genome.theta,
+            genome.regulation,
+            genome.logic,
+            options.slope,
+        )
+        assert _same(morphogen, old)
+    monkeypatch.setattr(pattern, "TARGET_TERMS_CELLS", 7000)
+    for step in range(3):
+        morphogen_field(np.array([[0.1 * step, 0.0]]), np.zeros((0, 2)), genome, options)
+    assert len(pattern._TARGET_TERMS) == 2
