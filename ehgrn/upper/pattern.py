@@ -25,7 +25,8 @@ from ehgrn.upper.degenerate import degenerate_ring
 from ehgrn.upper.fitness import fitness
 from ehgrn.upper.genome import Genome
 from ehgrn.upper.grid import SceneScale, cluster_grid, nearby_obstacles, target_clusters
-from ehgrn.upper.morphogen import morphogen_steady
+from ehgrn.upper.morphogen import TargetTerms, morphogen_settled, morphogen_steady
+from ehgrn.upper.motifs import Logic
 from ehgrn.upper.nurbs import PatternCurve, fit_curve, ordered_band
 from ehgrn.upper.options import PatternRequirement, UpperLayerOptions
 from ehgrn.upper.proteins import Grid, protein_on_grid
@@ -183,14 +184,19 @@ def morphogen_field(
         grid = cluster_grid(targets, scale)
     elif not np.all(grid.contains(targets)):
         raise ValueError("a target lies outside the given grid")
-    morphogen = morphogen_steady(
-        _target_protein(grid, targets.tobytes(), scale.target_sigma),
-        protein_on_grid(grid, obstacles, scale.obstacle_sigma),
-        genome.theta,
-        genome.regulation,
-        genome.logic,
-        options.slope,
-    )
+    obstacle_protein = protein_on_grid(grid, obstacles, scale.obstacle_sigma)
+    if np.any(genome.logic == Logic.XOR):
+        morphogen = morphogen_steady(
+            _target_protein(grid, targets.tobytes(), scale.target_sigma),
+            obstacle_protein,
+            genome.theta,
+            genome.regulation,
+            genome.logic,
+            options.slope,
+        )
+    else:
+        terms = _target_terms(grid, targets, scale.target_sigma, genome, options.slope)
+        morphogen = morphogen_settled(obstacle_protein, terms)
     return grid, morphogen
 
 
@@ -201,6 +207,39 @@ def _target_protein(grid: Grid, targets: bytes, sigma: float) -> NDArray:
     protein = protein_on_grid(grid, np.frombuffer(targets, dtype=float).reshape(-1, 2), sigma)
     protein.flags.writeable = False
     return protein
+
+
+#: Cells the kept ``TargetTerms`` may hold in all (four float64 values per cell, 32 MB).
+TARGET_TERMS_CELLS = 1_000_000
+_TARGET_TERMS: OrderedDict[tuple, TargetTerms] = OrderedDict()
+
+
+def _target_terms(
+    grid: Grid, targets: NDArray, sigma: float, genome: Genome, slope: float
+) -> TargetTerms:
+    """The ``TargetTerms`` of p1 on ``grid`` and ``genome``, shared by the regenerations
+    whose targets did not move; the least recently used go first beyond
+    ``TARGET_TERMS_CELLS``."""
+    key = (
+        grid,
+        targets.tobytes(),
+        sigma,
+        genome.theta.tobytes(),
+        genome.regulation.tobytes(),
+        genome.logic.tobytes(),
+        slope,
+    )
+    terms = _TARGET_TERMS.get(key)
+    if terms is not None:
+        _TARGET_TERMS.move_to_end(key)
+        return terms
+    protein = _target_protein(grid, key[1], sigma)
+    terms = TargetTerms(protein, genome.theta, genome.regulation, genome.logic, slope)
+    _TARGET_TERMS[key] = terms
+    held = sum(kept.cells for kept in _TARGET_TERMS.values())
+    while len(_TARGET_TERMS) > 1 and held > TARGET_TERMS_CELLS:
+        held -= _TARGET_TERMS.popitem(last=False)[1].cells
+    return terms
 
 
 def generate_patterns(
