@@ -17,7 +17,9 @@ gave on the same model, their ratio (in wall time, and in this process's CPU tim
 other processes on a shared machine disturb less), the cost per robot-step (wall time of
 the full loop over robots x control steps, in microseconds), the share of the loop spent
 in the upper layer (the leaders' regenerations, at the upper-layer rate and when a new
-leader starts), and the peak resident memory of the process.
+leader starts), the peak resident memory of the process, and the process's start-up (wall s:
+the first pattern and 1 s of the Fig. 4 scene, which load the compiled kernels, before the
+timing).
 """
 
 from __future__ import annotations
@@ -101,6 +103,13 @@ comm_range = {RADIO}
 [[targets]]
 position = [0.0, 0.0]
 """)
+
+
+def warm_up() -> None:
+    """The process's one-off start-up costs, before any timing: the first pattern, and one
+    second of the Fig. 4 scene, which loads the compiled kernels (numba) of the loop."""
+    generate_patterns([[0.0, 0.0]], [], preset("default"), 20)
+    Simulation(replace(_case("fig4", 20, 1.0), duration=1.0)).run()
 
 
 def measure(scene: Scene) -> dict:
@@ -212,19 +221,22 @@ def main() -> None:
     ]
     if arguments.case:
         kind, count, seconds = arguments.case.split(":")
-        generate_patterns([[0.0, 0.0]], [], preset("default"), 20)  # one-off start-up costs
+        started = time.perf_counter()
+        warm_up()
+        start_up = time.perf_counter() - started
         scene = _case(kind, int(count), float(seconds))
         scene = _with_rates(scene, arguments.physics_hz, arguments.control_hz, arguments.upper_hz)
         scene = _with_slot_rule(scene, arguments.slot_rule)
-        print(json.dumps(measure(scene)))
+        print(json.dumps(measure(scene) | {"start_up": start_up}))
         return
     capacity = ring_capacity(arguments.spacing)
     cases = [("swarms", int(n)) for n in arguments.robots.split(",")] + [("one", capacity)]
     print(
         "| case | robots | sim s | RTF full loop | RTF bare mj_step | full / bare | "
-        "full / bare, CPU time | us per robot-step | upper layer share | peak memory MB |"
+        "full / bare, CPU time | us per robot-step | upper layer share | peak memory MB | "
+        "start-up s |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for kind, count in cases + [("fig4", 20)]:
         result = _in_subprocess(kind, count, arguments.seconds, rates)
         name = {"swarms": "sub-swarms of 20", "one": "one swarm", "fig4": "Fig. 4 scene"}[kind]
@@ -234,7 +246,8 @@ def main() -> None:
             f"{seconds / result['full']:.2f} | {seconds / result['bare']:.2f} | "
             f"{result['full'] / result['bare']:.2f} | {result['cpu_ratio']:.2f} | "
             f"{result['per_robot_step_us']:.1f} | "
-            f"{100 * result['upper_share']:.0f} % | {result['peak_mb']:.0f} |",
+            f"{100 * result['upper_share']:.0f} % | {result['peak_mb']:.0f} | "
+            f"{result['start_up']:.2f} |",
             flush=True,
         )
     print(
