@@ -25,6 +25,7 @@ from ehgrn.lower.claims import (
 )
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
+from ehgrn.lower.message_kernels import newest_versions
 from ehgrn.lower.messages import (
     NOBODY,
     Detections,
@@ -32,8 +33,8 @@ from ehgrn.lower.messages import (
     Inbox,
     KnownSightings,
     NeighbourMemory,
-    first_per_group,
     merge_sightings,
+    rows_of,
     run_starts,
     subtree_counts,
 )
@@ -277,21 +278,27 @@ class SwarmController:
         (ties: the smaller leader id); its claim moves to the new pattern's nearest slot."""
         if len(inbox) == 0:
             return
-        offered = inbox.fields["pattern"]
+        offered, rows = rows_of(inbox.fields, "pattern")
         # a version still in flight after every robot moved past it is outdated: dropped
-        ids, leaders_of = self._versions()
-        where = np.minimum(np.searchsorted(ids, offered), max(len(ids) - 1, 0))
-        known = (ids[where] == offered) if len(ids) else np.zeros(len(offered), dtype=bool)
-        heard = known & active[inbox.receivers]
-        if not heard.any():
-            return
-        receivers, offered = inbox.receivers[heard], offered[heard]
-        stamps = inbox.fields["pattern_stamp"][heard]
-        leaders = leaders_of[where[heard]]
-        best = first_per_group(receivers, -stamps, leaders)
-        receivers, offered, stamps = receivers[best], offered[best], stamps[best]
-        newer = stamps > self.pattern_stamp[receivers]
-        self._hold(receivers[newer], offered[newer], stamps[newer])
+        ids, leaders = self._versions()
+        count = self.robot_count
+        robots, versions = np.empty(count, dtype=np.int64), np.empty(count, dtype=np.int64)
+        stamps = np.empty(count)
+        taken = newest_versions(
+            inbox.receivers,
+            rows,
+            offered,
+            rows_of(inbox.fields, "pattern_stamp")[0],
+            ids,
+            leaders,
+            active,
+            self.pattern_stamp,
+            robots,
+            versions,
+            stamps,
+        )
+        if taken:
+            self._hold(robots[:taken], versions[:taken], stamps[:taken])
 
     def _versions(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """The pattern copies' ids (ascending) and their leaders, rebuilt only when the set

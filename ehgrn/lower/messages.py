@@ -33,7 +33,21 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.lower.message_kernels import (
+    count_known,
+    election_round,
+    gather_known,
+    memory_plan,
+    merge_column,
+    merge_dense_sightings,
+    merge_known_sightings,
+    merge_rows,
+    subtree_sums,
+)
+
 NOBODY = -1
+_NO_ROWS = np.zeros(0, dtype=np.int64)
+_NO_STAMPS = np.zeros(0)
 
 
 @dataclass(frozen=True)
@@ -76,7 +90,7 @@ class GatheredFields(Mapping[str, NDArray]):
         return len(self.outbox)
 
 
-def _rows_of(fields: Mapping[str, NDArray], name: str) -> tuple[NDArray, NDArray[np.int64]]:
+def rows_of(fields: Mapping[str, NDArray], name: str) -> tuple[NDArray, NDArray[np.int64]]:
     """Field ``name`` as (table, rows): edge k carries ``table[rows[k]]``."""
     if isinstance(fields, GatheredFields):
         return fields.outbox[name], fields.rows
@@ -156,12 +170,6 @@ def first_per_group(groups: NDArray[np.int64], *keys: NDArray) -> NDArray[np.int
     return first[first < count]
 
 
-#: Sightings tables up to this many cells first check whether any message can be news (two
-#: passes over the tables; worth it for a small swarm that sees every item itself, not for
-#: thousands of robots that each know a few of hundreds of targets).
-QUICK_CHECK_CELLS = 1 << 14
-
-
 @dataclass(frozen=True)
 class KnownSightings:
     """A broadcast's sightings table (M robots x K items) as its known entries only (those
@@ -177,10 +185,11 @@ class KnownSightings:
     @classmethod
     def of(cls, stamps: NDArray, positions: NDArray) -> KnownSightings:
         """From ``stamps`` (M, K) s (-inf: unknown) and ``positions`` (M, K, 2) m."""
-        rows, items = np.nonzero(stamps > -np.inf)
-        starts = np.zeros(len(stamps) + 1, dtype=np.int64)
-        np.cumsum(np.bincount(rows, minlength=len(stamps)), out=starts[1:])
-        return cls(starts, items, stamps[rows, items], positions[rows, items])
+        starts = np.empty(len(stamps) + 1, dtype=np.int64)
+        known = count_known(stamps, starts)
+        items, heard, where = np.empty(known, dtype=np.int64), np.empty(known), np.empty((known, 2))
+        gather_known(stamps, positions, items, heard, where)
+        return cls(starts, items, heard, where)
 
     @classmethod
     def stack(cls, parts: Sequence[KnownSightings]) -> KnownSightings:
@@ -213,51 +222,21 @@ def merge_sightings(
     ``position_key``, or ``KnownSightings`` (positions included)."""
     if len(inbox) == 0 or stamps.shape[1] == 0:
         return
-    table, rows = _rows_of(inbox.fields, stamp_key)  # (M, K) or KnownSightings, (E,)
-    sparse = isinstance(table, KnownSightings)
-    if stamps.size <= QUICK_CHECK_CELLS:
-        newest = table.stamps.max(initial=-np.inf) if sparse else table.max(axis=0)
-        if np.all(newest <= stamps.min(axis=0)):
-            return  # no message can be fresher than what every robot holds (a swarm in sight)
-    # only the items a sender knows (a finite stamp) can be news: expand those per edge,
-    # in (edge, item) order
-    if sparse:
-        first_known = table.starts[:-1]
-        per_row, known_item = np.diff(table.starts), table.items
-    else:
-        known_row, known_item = np.nonzero(table > -np.inf)
-        per_row = np.bincount(known_row, minlength=len(table))
-        first_known = np.cumsum(per_row) - per_row
-    per_edge = per_row[rows]
-    edge = np.repeat(np.arange(len(rows)), per_edge)
-    start = np.cumsum(per_edge) - per_edge
-    known = first_known[rows][edge] + np.arange(len(edge)) - start[edge]
-    item = known_item[known]
-    heard = table.stamps[known] if sparse else table[rows[edge], item]
-    news = heard > stamps[inbox.receivers[edge], item]
-    edge, item, heard, known = edge[news], item[news], heard[news], known[news]
-    if len(edge) == 0:
+    table, rows = rows_of(inbox.fields, stamp_key)  # (M, K) or KnownSightings, (E,)
+    if isinstance(table, KnownSightings):
+        merge_known_sightings(
+            stamps,
+            positions,
+            inbox.receivers,
+            rows,
+            table.starts,
+            table.items,
+            table.stamps,
+            table.positions,
+        )
         return
-    receiver = inbox.receivers[edge]
-    best = first_per_group(receiver * stamps.shape[1] + item, -heard)
-    edge, item, receiver, known = edge[best], item[best], receiver[best], known[best]
-    stamps[receiver, item] = heard[best]
-    if sparse:
-        positions[receiver, item] = table.positions[known]
-        return
-    where, position_rows = _rows_of(inbox.fields, position_key)
-    positions[receiver, item] = where[position_rows[edge], item]
-
-
-def _key_order(
-    receivers: NDArray[np.int64], senders: NDArray[np.int64], count: int
-) -> NDArray[np.int64]:
-    """``np.argsort(receivers * count + senders, kind="stable")``: for ids below 2^16, two
-    stable radix passes (by sender, then by receiver), five times faster on 19 000 edges."""
-    if count > 1 << 16:
-        return np.argsort(receivers * count + senders, kind="stable")
-    by_sender = np.argsort(senders.astype(np.uint16), kind="stable")
-    return by_sender[np.argsort(receivers.astype(np.uint16)[by_sender], kind="stable")]
+    where, position_rows = rows_of(inbox.fields, position_key)
+    merge_dense_sightings(stamps, positions, inbox.receivers, rows, table, position_rows, where)
 
 
 class NeighbourMemory:
@@ -279,54 +258,52 @@ class NeighbourMemory:
         return len(self.receivers)
 
     def update(self, inbox: Inbox, now: float) -> None:
-        if len(inbox):
-            self._merge(inbox, now)
-        fresh = self.heard >= now - self.memory - 1e-9
-        if not fresh.all():
-            self.receivers, self.senders, self.heard = (
-                self.receivers[fresh],
-                self.senders[fresh],
-                self.heard[fresh],
-            )
-            self.values = {name: value[fresh] for name, value in self.values.items()}
-
-    def _merge(self, inbox: Inbox, now: float) -> None:
-        """Take the inbox in: per (receiver, sender) key the inbox's first message replaces
-        what was remembered. Entries stay sorted by key; the remembered ones are sorted
-        already, so only the inbox is sorted and the two are merged by ``searchsorted``."""
-        keys = inbox.receivers * self.robot_count + inbox.senders
-        order = _key_order(inbox.receivers, inbox.senders, self.robot_count)
-        ordered = keys[order]
-        starts = run_starts(ordered)
-        new_rows, new_keys = order[starts], ordered[starts]
-        old_keys = self.receivers * self.robot_count + self.senders
-        if np.array_equal(old_keys, new_keys):  # the same neighbours heard as remembered
-            kept = np.zeros(0, dtype=np.int64)
-        else:
-            where = np.minimum(np.searchsorted(new_keys, old_keys), len(new_keys) - 1)
-            kept = np.flatnonzero(new_keys[where] != old_keys)
-        if len(kept):
-            kept_keys = old_keys[kept]
-            at_new = np.arange(len(new_rows)) + np.searchsorted(kept_keys, new_keys)
-            at_old = np.arange(len(kept)) + np.searchsorted(new_keys, kept_keys)
-
-        def column(new: NDArray, old: NDArray | None) -> NDArray:
-            if old is None or len(kept) == 0:
-                return new
-            merged = np.empty((len(new) + len(kept),) + new.shape[1:], np.result_type(new, old))
-            merged[at_new] = new
-            merged[at_old] = old[kept]
-            return merged
-
-        self.receivers = column(inbox.receivers[new_rows], self.receivers)
-        self.senders = column(inbox.senders[new_rows], self.senders)
-        self.heard = column(np.full(len(new_rows), now), self.heard)
-        values, picked = {}, {}
+        """Take the inbox in, then forget what is older than the memory: per (receiver,
+        sender) key the inbox's first message replaces what was remembered; entries stay
+        sorted by key (``message_kernels.memory_plan``)."""
+        oldest = now - self.memory - 1e-9
+        if len(inbox) == 0:
+            fresh = self.heard >= oldest
+            if not fresh.all():
+                self.receivers, self.senders, self.heard = (
+                    self.receivers[fresh],
+                    self.senders[fresh],
+                    self.heard[fresh],
+                )
+                self.values = {name: value[fresh] for name, value in self.values.items()}
+            return
+        size = len(inbox) + len(self)
+        receivers, senders = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64)
+        heard, source = np.empty(size), np.empty(size, dtype=np.int64)
+        kept = memory_plan(
+            inbox.receivers,
+            inbox.senders,
+            self.robot_count,
+            self.receivers,
+            self.senders,
+            self.heard,
+            now,
+            oldest,
+            receivers,
+            senders,
+            heard,
+            source,
+        )
+        self.receivers, self.senders, self.heard = receivers[:kept], senders[:kept], heard[:kept]
+        source = source[:kept]
+        values = {}
         for name in self.names:
-            table, rows = _rows_of(inbox.fields, name)
-            if id(rows) not in picked:  # the fields of one broadcast share their rows
-                picked[id(rows)] = (rows, rows[new_rows])
-            values[name] = column(table[picked[id(rows)][1]], self.values.get(name))
+            table, rows = rows_of(inbox.fields, name)
+            old = self.values.get(name)
+            if old is None:
+                old = np.zeros((0,) + table.shape[1:], table.dtype)
+            dtype = table.dtype if old.dtype == table.dtype else np.result_type(table, old)
+            merged = np.empty((kept,) + table.shape[1:], dtype)
+            if table.ndim == 1:
+                merge_column(merged, table, rows, old, source)
+            else:
+                merge_rows(merged, table, rows, old, source)
+            values[name] = merged
         self.values = values
 
     def forget(self, robots: NDArray[np.bool_]) -> None:
@@ -374,46 +351,29 @@ class Election:
         so that a latency over ``memory`` does not cut the tree two hops out), then the
         fewest hops, then the current parent, then the freshest heartbeat. Its parent is
         the sender it came from."""
-        count = len(self.leader)
-        me = np.arange(count)
-        rows = [(me, self.leader, self.stamp, self.hop, self.parent)]
         if len(inbox):
-            rows.append(
-                (
-                    inbox.receivers,
-                    inbox.fields["leader"],
-                    inbox.fields["leader_stamp"],
-                    inbox.fields["hop"] + 1,
-                    inbox.senders,
-                )
-            )
-        robot, leader, stamp, hop, parent = (
-            np.concatenate(column) for column in zip(*rows, strict=True)
+            heard_leader, rows = rows_of(inbox.fields, "leader")
+            heard_stamp = rows_of(inbox.fields, "leader_stamp")[0]
+            heard_hop = rows_of(inbox.fields, "hop")[0]
+        else:
+            heard_leader, rows, heard_stamp, heard_hop = _NO_ROWS, _NO_ROWS, _NO_STAMPS, _NO_ROWS
+        election_round(
+            self.leader,
+            self.stamp,
+            self.hop,
+            self.parent,
+            inbox.receivers,
+            inbox.senders,
+            rows,
+            heard_leader,
+            heard_stamp,
+            heard_hop,
+            organising,
+            active,
+            now,
+            now - memory,
+            latency,
         )
-        # a robot leads only while it organises: echoes of its own leadership are ignored
-        valid = (leader >= 0) & (leader != robot) & (stamp >= now - memory - hop * latency - 1e-9)
-        valid &= active[robot]
-        leads = organising & active
-        robot = np.concatenate([robot[valid], me[leads]])
-        leader = np.concatenate([leader[valid], me[leads]])
-        stamp = np.concatenate([stamp[valid], np.full(int(leads.sum()), now)])
-        hop = np.concatenate([hop[valid], np.zeros(int(leads.sum()), dtype=np.int64)])
-        parent = np.concatenate([parent[valid], np.full(int(leads.sum()), NOBODY)])
-        self.leader[:] = NOBODY
-        self.stamp[:] = -np.inf
-        self.hop[:] = 0
-        self.parent[:] = NOBODY
-        # fewest hops, then the current parent (a lost message does not move the tree: the
-        # robot's own row, heard within the memory, still names it), then the freshest
-        switch = parent != self.parent[robot]
-        # (leader, hop, switch) packed into one key of the same order (all three >= 0)
-        ranked = (leader * (int(hop.max(initial=0)) + 1) + hop) * 2 + switch
-        best = first_per_group(robot, ranked, -stamp, parent)
-        chosen = robot[best]
-        self.leader[chosen] = leader[best]
-        self.stamp[chosen] = stamp[best]
-        self.hop[chosen] = hop[best]
-        self.parent[chosen] = parent[best]
 
 
 def subtree_counts(
@@ -426,12 +386,18 @@ def subtree_counts(
     """The convergecast: each working robot's subtree count, one plus the latest counts
     reported by the neighbours that named it as parent under the same leader and were
     heard within ``recent`` s (a child that moved out of range stops counting soon)."""
-    count = len(leader)
-    subtree = active.astype(float)
     if len(memory) == 0:
-        return subtree
-    receivers = memory.receivers
-    child = (memory.values["parent"] == receivers) & (memory.values["leader"] == leader[receivers])
-    child &= (leader[receivers] >= 0) & (memory.heard >= now - recent - 1e-9)
-    np.add.at(subtree, receivers[child], memory.values["subtree"][child])
-    return np.where(active, subtree, 0.0)[:count]
+        return active.astype(float)
+    subtree = np.empty(len(active))
+    subtree_sums(
+        memory.receivers,
+        memory.heard,
+        memory.values["parent"],
+        memory.values["leader"],
+        memory.values["subtree"],
+        leader,
+        active,
+        now - recent - 1e-9,
+        subtree,
+    )
+    return subtree

@@ -9,7 +9,6 @@ from ehgrn.lower.messages import (
     Election,
     Inbox,
     NeighbourMemory,
-    _key_order,
     merge_sightings,
     subtree_counts,
 )
@@ -244,14 +243,3 @@ def test_of_two_leaders_heard_the_smaller_id_wins_even_from_farther():
     organising = [False, False, False, False, True]
     election = _election_round(state, [(2, 1, 0, 0.0, 2), (2, 4, 4, 0.05, 0)], organising, 0.05)
     assert election.leader[2] == 0 and election.parent[2] == 1 and election.hop[2] == 3
-
-
-def test_the_radix_key_order_is_the_stable_sort_of_the_keys():
-    rng = np.random.default_rng(5)
-    for count in (3, 1000, 70_000):  # the last one past 16 bits: the plain sort
-        receivers = rng.integers(0, count, 5000)
-        senders = rng.integers(0, count, 5000)
-        senders[:50] = senders[50:100]  # repeated (receiver, sender) keys keep their order
-        receivers[:50] = receivers[50:100]
-        order = _key_order(receivers, senders, count)
-        assert order.tolist() == np.argsort(receivers * count + senders, kind="stable").tolist()
