@@ -38,8 +38,10 @@ def election_round(
     the sender), its own claim to lead (organising and working). A row counts if it names
     another robot as leader, the robot works, and its heartbeat is no older than ``oldest``
     (``now - memory``) less ``latency`` per hop. The best is the smallest (leader, hop,
-    parent named, -stamp, parent), the first of equals winning. ``parent named`` is read
-    after the reset to NOBODY, as the vectorised code did (tests/units/test_messages.py)."""
+    parent named, -stamp, parent), the first of equals winning. "Parent named" is what the
+    array code's "switch from the current parent" computed: it compared with the parent
+    after resetting it to NOBODY, so a row naming any parent ranks after one naming none
+    (the known bug of ``test_the_tree_keeps_its_parent_among_equal_hops``, kept here)."""
     count = len(leader)
     best_leader = np.full(count, NOBODY, dtype=np.int64)
     best_hop = np.zeros(count, dtype=np.int64)
