@@ -9,6 +9,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.lower.drive_kernels import wheel_rims
+
+_NONE = np.zeros(0)
+
 
 def wheel_speeds(
     velocity: NDArray,
@@ -38,33 +42,23 @@ def wheel_speeds(
     is the cap itself: the heading is then too far from the obstacle's normal for driving to
     help, and the turn comes first).
     """
-    speed = np.hypot(velocity[:, 0], velocity[:, 1])
     error = np.arctan2(velocity[:, 1], velocity[:, 0]) - headings
     error = (error + np.pi) % (2 * np.pi) - np.pi
-    holding = np.ones_like(speed)
-    if slot_distance is not None and hold_distance > 0:
-        holding = np.clip(np.nan_to_num(slot_distance, nan=np.inf) / hold_distance, 0.0, 1.0)
-    along = np.cos(error)
-    forward = np.minimum(speed, max_speed) * (
-        np.maximum(along, 0.0) + (1.0 - holding) * np.minimum(along, 0.0)
+    use_hold = slot_distance is not None and hold_distance > 0
+    low, high = forward_limits if forward_limits is not None else (_NONE, _NONE)
+    return wheel_rims(
+        np.asarray(velocity, dtype=float),
+        error,
+        np.cos(error),
+        np.asarray(slot_distance, dtype=float) if use_hold else _NONE,
+        float(hold_distance),
+        use_hold,
+        np.asarray(low, dtype=float),
+        np.asarray(high, dtype=float),
+        forward_limits is not None,
+        float(max_speed),
+        float(axle_length),
+        float(wheel_radius),
+        float(turn_gain),
+        float(arrival_speed),
     )
-    stopped = (speed < arrival_speed) | ((holding < 1) & (np.abs(forward) < arrival_speed))
-    held = np.zeros_like(stopped)
-    if forward_limits is not None:
-        low, high = forward_limits
-        nominal = np.where(stopped, 0.0, forward)
-        held = (nominal < low - 1e-12) | (nominal > high + 1e-12)
-        forward = np.where(held, np.clip(nominal, low, high), forward)
-        backwards = held & (high < 0) | held & (low <= 0) & (np.abs(error) > np.pi / 2)
-        error = np.where(backwards, error - np.pi * np.sign(error), error)
-        stopped &= ~held
-    yaw_rate = turn_gain * error * holding
-    turn_room = np.maximum(max_speed - np.abs(forward), 0.0) / (0.5 * axle_length)
-    kept = held & (np.abs(forward) < max_speed * (1 - 1e-9))  # at the cap: turning comes first
-    yaw_rate = np.where(kept, np.clip(yaw_rate, -turn_room, turn_room), yaw_rate)
-    left = forward - 0.5 * axle_length * yaw_rate
-    right = forward + 0.5 * axle_length * yaw_rate
-    scale = np.maximum(1.0, np.maximum(np.abs(left), np.abs(right)) / max_speed)
-    left = np.where(stopped, 0.0, left / scale)
-    right = np.where(stopped, 0.0, right / scale)
-    return left / wheel_radius, right / wheel_radius

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn.lower.messages import Detections
+from ehgrn.lower.safety_kernels import near_obstacles, scatter_sightings, update_velocities
 from ehgrn.upper.options import option
 
 _EPS = 1e-9
@@ -143,17 +144,14 @@ class ObstacleVelocityEstimator:
     def update(self, positions: NDArray, visible: NDArray, period: float) -> NDArray:
         """``positions`` (N, O, 2) sensed now (m), ``visible`` (N, O); returns (N, O, 2) m/s."""
         self.steps += 1
-        slots = len(self.history)
-        now = self.steps % slots
-        self.history[now] = np.where(visible[..., None], positions, np.nan)
-        order = (now - np.arange(1, slots)) % slots  # lags 1 .. window
-        seen = np.isfinite(self.history[order, ..., 0])  # (W, N, O): sighting at each lag
-        lag = np.cumprod(seen, axis=0).sum(axis=0)  # the unbroken run of sightings (N, O)
-        oldest = np.take_along_axis(
-            self.history[order], np.maximum(lag - 1, 0)[None, ..., None], axis=0
-        )[0]
-        velocity = (self.history[now] - oldest) / (np.maximum(lag, 1)[..., None] * period)
-        return np.where(((lag > 0) & visible)[..., None], velocity, 0.0)
+        now = self.steps % len(self.history)
+        return update_velocities(
+            self.history,
+            now,
+            np.asarray(positions, dtype=float),
+            np.asarray(visible, dtype=np.bool_),
+            float(period),
+        )
 
 
 def barrier_constraints(
@@ -337,20 +335,31 @@ class SafetyLayer:
         obstacles = len(obstacle_radii)
         if obstacles == 0:
             return velocity, None
-        sensed = np.zeros((self.robot_count, obstacles, 2))
-        obstacle_visible = np.zeros((self.robot_count, obstacles), dtype=bool)
-        sensed[detections.observers, detections.items] = detections.positions
-        obstacle_visible[detections.observers, detections.items] = True
+        sensed, obstacle_visible = scatter_sightings(
+            detections.observers,
+            detections.items,
+            detections.positions,
+            self.robot_count,
+            obstacles,
+        )
         if self.estimator is None:
             self.estimator = ObstacleVelocityEstimator(
                 self.robot_count, obstacles, self.options.velocity_window
             )
         estimates = self.estimator.update(sensed, obstacle_visible, period)
-        offsets = positions[:, None, :] - sensed
-        gaps = np.hypot(offsets[..., 0], offsets[..., 1]) - obstacle_radii - self.body_radius
-        speeds = np.hypot(estimates[..., 0], estimates[..., 1])
-        reach = np.maximum(self.options.route_distance, (speeds + cap) / self.options.gamma)
-        near = np.flatnonzero(np.any(obstacle_visible & (gaps < reach + self.options.margin), 1))
+        options = self.options
+        near = near_obstacles(
+            positions,
+            sensed,
+            obstacle_visible,
+            estimates,
+            obstacle_radii,
+            self.body_radius,
+            options.route_distance,
+            cap,
+            options.gamma,
+            options.margin,
+        )
         if len(near) == 0:
             return velocity, None
         normals, bounds, gaps, velocities, active = barrier_constraints(
