@@ -24,7 +24,8 @@ from ehgrn.lower.claims import (
     claim_round,
 )
 from ehgrn.lower.drive import wheel_speeds
-from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
+from ehgrn.lower.grn import LowerLayerOptions, grn_step
+from ehgrn.lower.grn_kernels import pushes
 from ehgrn.lower.messages import (
     NOBODY,
     Detections,
@@ -681,14 +682,17 @@ class SwarmController:
     def _diffusion(self, sensing: Sensing) -> NDArray:
         """D of Eqs. 15-16 over the robots and obstacles each robot senses within r_n
         (obstacles by their surface), from its own estimates."""
-        reach = self.settings.neighbourhood_radius
-        positions = sensing.positions
         robots, obstacles = sensing.neighbours, sensing.obstacles
-        gaps = np.linalg.norm(obstacles.positions - positions[obstacles.observers], axis=1)
-        near = gaps - sensing.obstacle_radii[obstacles.items] < reach
-        observers = np.concatenate([robots.observers, obstacles.observers[near]])
-        sources = np.vstack([robots.positions, obstacles.positions[near]])
-        return diffusion(positions, observers, sources)
+        return pushes(
+            sensing.positions,
+            robots.observers,
+            robots.positions,
+            obstacles.observers,
+            obstacles.items,
+            obstacles.positions,
+            sensing.obstacle_radii,
+            self.settings.neighbourhood_radius,
+        )
 
 
 def _groups(keys: NDArray[np.int64], where: NDArray[np.bool_]):

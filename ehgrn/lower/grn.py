@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.lower.grn_kernels import euler_step, pushes, saturated_error
 from ehgrn.upper.options import option
 
 
@@ -44,12 +45,17 @@ def diffusion(positions: NDArray, observers: NDArray[np.int64], sources: NDArray
     ``positions`` (N, 2) m; pair k says robot ``observers[k]`` has a neighbour (robot or
     obstacle) at ``sources[k]`` (m), already within r_n. Only these pairs are computed.
     """
-    offsets = positions[observers] - sources
-    distances = np.hypot(offsets[:, 0], offsets[:, 1])
-    apart = distances > 1e-9
-    pushed = np.zeros_like(positions, dtype=float)
-    np.add.at(pushed, observers[apart], offsets[apart] / distances[apart, None])
-    return pushed
+    none = np.zeros(0, dtype=np.int64)
+    return pushes(
+        np.asarray(positions, dtype=float),
+        np.asarray(observers, dtype=np.int64),
+        np.asarray(sources, dtype=float).reshape(-1, 2),
+        none,
+        none,
+        np.zeros((0, 2)),
+        np.zeros(0),
+        0.0,
+    )
 
 
 def grn_step(
@@ -68,12 +74,17 @@ def grn_step(
     z is saturated at ``attraction_limit``: beyond it a robot heads for its slot at full
     command while D can still turn it away from a neighbour (docs/model.md).
     """
-    z = positions - slots
-    has_slot = np.all(np.isfinite(z), axis=1, keepdims=True)
-    z = np.where(has_slot, z, 0.0)
-    length = np.hypot(z[:, :1], z[:, 1:])
-    z = z * np.minimum(1.0, options.attraction_limit / np.maximum(length, 1e-12))
-    shaped = np.where(has_slot, sigmoid_shape(z, options.alpha), 0.0)
-    velocity = -options.a * z + options.m * internal_state
-    rate = -options.c * internal_state + options.r * shaped + options.b * diffused
-    return velocity, internal_state + time_step * rate
+    error, has_slot = saturated_error(
+        np.asarray(positions, dtype=float),
+        np.asarray(slots, dtype=float),
+        float(options.attraction_limit),
+    )
+    o = options
+    return euler_step(
+        error,
+        np.tanh(0.5 * o.alpha * error),
+        has_slot,
+        np.asarray(internal_state, dtype=float),
+        np.asarray(diffused, dtype=float),
+        *(float(value) for value in (o.a, o.m, o.c, o.r, o.b, time_step)),
+    )

@@ -33,7 +33,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn.lower.messages import Detections
-from ehgrn.lower.safety_kernels import near_obstacles, scatter_sightings, update_velocities
+from ehgrn.lower.safety_kernels import (
+    brake_bounds,
+    near_obstacles,
+    scatter_sightings,
+    update_velocities,
+)
 from ehgrn.upper.options import option
 
 _EPS = 1e-9
@@ -461,14 +466,15 @@ def neighbour_brake(
     high = np.full(count, np.inf) if limits is None else limits[1].copy()
     if len(neighbours) == 0:
         return low, high
-    me = neighbours.observers
-    offsets = positions[me] - neighbours.positions
-    distances = np.maximum(np.hypot(offsets[:, 0], offsets[:, 1]), _EPS)
-    gaps = distances - 2.0 * body_radius - margin
-    facing = np.stack([np.cos(headings[me]), np.sin(headings[me])], axis=1)
-    along = np.einsum("ed,ed->e", offsets / distances[:, None], facing)
-    ahead = along < -1e-3  # heading toward the neighbour
-    bound = np.maximum(gamma * gaps[ahead], 0.0) / -along[ahead]
-    braked = high.copy()
-    np.minimum.at(braked, me[ahead], bound)
-    return low, np.maximum(braked, np.minimum(low, high))
+    return low, brake_bounds(
+        positions,
+        np.cos(headings),
+        np.sin(headings),
+        neighbours.observers,
+        neighbours.positions,
+        body_radius,
+        margin,
+        gamma,
+        low,
+        high,
+    )

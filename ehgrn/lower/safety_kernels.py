@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from ehgrn.lower.drive_kernels import maximum
+from ehgrn.lower.drive_kernels import maximum, minimum
 
 
 @njit(cache=True)
@@ -94,3 +94,35 @@ def near_obstacles(
                 near[n] = True
                 break
     return np.flatnonzero(near)
+
+
+@njit(cache=True)
+def brake_bounds(
+    positions: NDArray,
+    cosines: NDArray,
+    sines: NDArray,
+    observers: NDArray,
+    neighbour_positions: NDArray,
+    body_radius: float,
+    margin: float,
+    gamma: float,
+    low: NDArray,
+    high: NDArray,
+) -> NDArray:
+    """``lower.safety.neighbour_brake``'s upper forward limits (N,) from the obstacle
+    layer's ``low`` and ``high`` and the robots' heading cosines and sines: per sighting of
+    a neighbour ahead ``max(gamma h, 0) / -(n . e)``, the least per robot (in sighting
+    order, NaN propagating as ``np.minimum.at``), never below ``min(low, high)``."""
+    braked = high.copy()
+    for k in range(len(observers)):
+        me = observers[k]
+        offset_x = positions[me, 0] - neighbour_positions[k, 0]
+        offset_y = positions[me, 1] - neighbour_positions[k, 1]
+        distance = maximum(np.hypot(offset_x, offset_y), 1e-9)
+        gap = distance - 2.0 * body_radius - margin
+        along = (offset_x / distance) * cosines[me] + (offset_y / distance) * sines[me]
+        if along < -1e-3:  # heading toward the neighbour
+            braked[me] = minimum(braked[me], maximum(gamma * gap, 0.0) / -along)
+    for i in range(len(braked)):
+        braked[i] = maximum(braked[i], minimum(low[i], high[i]))
+    return braked

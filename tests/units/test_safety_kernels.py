@@ -5,7 +5,8 @@ estimates over broken runs of sightings, and the robots near an obstacle."""
 import numpy as np
 import pytest
 
-from ehgrn.lower.safety import ObstacleVelocityEstimator
+from ehgrn.lower.messages import Detections
+from ehgrn.lower.safety import ObstacleVelocityEstimator, neighbour_brake
 from ehgrn.lower.safety_kernels import near_obstacles, scatter_sightings
 
 
@@ -89,3 +90,48 @@ def test_near_robots_match_with_ties_and_nans(seed):
     assert np.array_equal(near_obstacles(*arguments), _array_near(*arguments))
     empty = (np.zeros((0, 2)), np.zeros((0, 4, 2)), np.zeros((0, 4), bool), np.zeros((0, 4, 2)))
     assert len(near_obstacles(*empty, *arguments[4:])) == 0
+
+
+def _array_brake(positions, headings, observers, sources, body, margin, gamma, limits):
+    """``lower.safety.neighbour_brake`` before the kernel."""
+    count = len(positions)
+    low = np.full(count, -np.inf) if limits is None else limits[0].copy()
+    high = np.full(count, np.inf) if limits is None else limits[1].copy()
+    if len(observers) == 0:
+        return low, high
+    offsets = positions[observers] - sources
+    distances = np.maximum(np.hypot(offsets[:, 0], offsets[:, 1]), 1e-9)
+    gaps = distances - 2.0 * body - margin
+    facing = np.stack([np.cos(headings[observers]), np.sin(headings[observers])], axis=1)
+    along = np.einsum("ed,ed->e", offsets / distances[:, None], facing)
+    ahead = along < -1e-3
+    bound = np.maximum(gamma * gaps[ahead], 0.0) / -along[ahead]
+    braked = high.copy()
+    with np.errstate(invalid="ignore"):  # NaN limits propagate
+        np.minimum.at(braked, observers[ahead], bound)
+    return low, np.maximum(braked, np.minimum(low, high))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_neighbour_brake_matches_the_array_version(seed):
+    rng = np.random.default_rng(seed)
+    count, pairs = 50, 200
+    positions = rng.uniform(-0.3, 0.3, (count, 2))
+    headings = rng.uniform(-np.pi, np.pi, count)
+    observers = rng.integers(0, count, pairs)
+    sources = positions[observers] + rng.normal(0.0, 0.05, (pairs, 2))
+    sources[::17] = positions[observers[::17]]  # on top of it: the distance floor
+    low = rng.uniform(-0.1, 0.05, count)
+    high = low + rng.uniform(-0.05, 0.2, count)
+    low[::4], high[::5] = -np.inf, np.inf
+    high[::23] = np.nan
+    for limits in (None, (low, high)):
+        for chosen in (slice(None), slice(0)):
+            sighted = Detections(observers[chosen], observers[chosen], sources[chosen], count)
+            arguments = (positions, headings)
+            got = neighbour_brake(*arguments, sighted, 0.035, 0.01, 2.0, limits)
+            expected = _array_brake(
+                *arguments, observers[chosen], sources[chosen], 0.035, 0.01, 2.0, limits
+            )
+            for mine, theirs in zip(got, expected, strict=True):
+                assert np.array_equal(mine, theirs, equal_nan=True)
