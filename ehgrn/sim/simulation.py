@@ -28,6 +28,12 @@ from ehgrn.scene import PROFILES, Scene
 from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build_arena, spawn_poses
 from ehgrn.sim.radio import Radio, latency_rounds
 from ehgrn.sim.sensors import Estimate, Sensors
+from ehgrn.sim.simulation_kernels import (
+    all_finite,
+    largest_speed,
+    nearest_gap,
+    robot_contacts,
+)
 from ehgrn.sim.targets import TargetMotion
 from ehgrn.upper.genome import Genome, resolve_genome
 from ehgrn.upper.options import UpperLayerOptions
@@ -155,6 +161,7 @@ class Simulation:
             (_path_speed(o.trajectory) for o in scene.obstacles),
             default=0.0,
         )
+        self._obstacle_radii = scene.obstacle_radii
         self._render: tuple[mujoco.MjModel, mujoco.MjData] | None = None
         self._obstacles_at: dict[float, NDArray] = {}  # the last two instants asked for
         self.reset()
@@ -339,14 +346,13 @@ class Simulation:
         gap closes at most at the obstacle's top speed plus twice the faster of the robots'
         cap and their present speed (a shoved robot), with 2 cm to spare."""
         positions, _ = self.poses()
-        gaps = (
-            pairwise_distances(positions, self._obstacle_positions(self.time))
-            - self.scene.obstacle_radii[None]
-            - BODY_RADIUS
+        gap = nearest_gap(
+            positions, self._obstacle_positions(self.time), self._obstacle_radii, BODY_RADIUS
         )
-        robot_speed = max(self.scene.max_speed, float(self.planar_speeds().max()))
+        fastest = largest_speed(self.arena.planar_velocities(self.data.qvel))
+        robot_speed = max(self.scene.max_speed, fastest)
         reach = self.control_period * (self._obstacle_speed + 2 * robot_speed) + 0.02
-        return bool(gaps.min() <= reach)
+        return bool(gap <= reach)
 
     def _observe_obstacle_contacts(self) -> None:
         contacts = self.data.contact[: self.data.ncon]
@@ -371,7 +377,7 @@ class Simulation:
         """
         bad = int(self._warning_counts[_INSTABILITY_INDICES].sum())
         problem = None
-        if bad or not np.all(np.isfinite(self.data.qpos)):
+        if bad or not all_finite(self.data.qpos):
             problem = "NaN or MuJoCo instability warning"
         else:
             if not hasattr(self, "_speed_limit"):
@@ -379,10 +385,10 @@ class Simulation:
                     [_path_speed(o.trajectory) for o in self.scene.obstacles], default=0.0
                 )
                 self._speed_limit = SPEED_LIMIT_FACTOR * max(self.scene.max_speed, fastest)
-            speed = float(self.planar_speeds().max(initial=0.0))
+            speed = largest_speed(self.arena.planar_velocities(self.data.qvel))
             self._fastest = speed  # both kept for _observe_window, after the same step
-            self._robot_contacts_now = self._robot_contacts()
-            depth = float(-self._robot_contacts_now[2].min(initial=0.0))
+            *contacts, depth = self._robot_contacts_and_depth()
+            self._robot_contacts_now = tuple(contacts)
             if speed > self._speed_limit:
                 problem = f"a robot at {speed:.3g} m/s, past {self._speed_limit:.3g} m/s"
             elif depth > PENETRATION_LIMIT * BODY_RADIUS:
@@ -396,11 +402,12 @@ class Simulation:
     def _robot_contacts(self) -> tuple[NDArray, NDArray, NDArray]:
         """The robot-robot contacts now: the two robots of each and its distance (m,
         negative: overlap)."""
+        return self._robot_contacts_and_depth()[:3]
+
+    def _robot_contacts_and_depth(self) -> tuple[NDArray, NDArray, NDArray, float]:
+        """``_robot_contacts`` and the deepest overlap among them (m, 0 if none)."""
         contacts = self.data.contact  # the ncon contacts of the last step
-        first = self._shell_to_robot[contacts.geom1]
-        second = self._shell_to_robot[contacts.geom2]
-        robots = (first >= 0) & (second >= 0)
-        return first[robots], second[robots], contacts.dist[robots]
+        return robot_contacts(contacts.geom1, contacts.geom2, contacts.dist, self._shell_to_robot)
 
     def _observe_window(self) -> None:
         """What a sample instant could miss, kept since the last sample: new robot contacts,

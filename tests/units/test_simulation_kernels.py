@@ -1,0 +1,62 @@
+"""The compiled per-step checks of the simulation (``sim/simulation_kernels.py``) give what
+the array code they replaced gave (main 3c834c4), NaNs and empty inputs included."""
+
+import numpy as np
+import pytest
+
+from ehgrn.geometry import pairwise_distances
+from ehgrn.sim.simulation_kernels import all_finite, largest_speed, nearest_gap, robot_contacts
+
+
+def _same(mine: float, theirs: float) -> bool:
+    return mine == theirs or (np.isnan(mine) and np.isnan(theirs))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_finiteness_and_the_largest_speed_match(seed):
+    rng = np.random.default_rng(seed)
+    for count in (0, 1, 7, 50):
+        values = rng.normal(0.0, 1.0, count)
+        velocity = rng.normal(0.0, 0.1, (count, 2))
+        for spoil in (None, np.nan, np.inf):
+            if spoil is not None and count:
+                values[rng.integers(count)] = spoil
+                velocity[rng.integers(count), rng.integers(2)] = spoil
+            assert all_finite(values) == bool(np.all(np.isfinite(values)))
+            speeds = np.hypot(velocity[:, 0], velocity[:, 1])
+            assert _same(largest_speed(velocity), float(speeds.max(initial=0.0)))
+            if count:
+                assert _same(largest_speed(velocity), float(speeds.max()))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_robot_contacts_match(seed):
+    rng = np.random.default_rng(seed)
+    shell_to_robot = np.full(40, -1, dtype=np.int64)
+    shell_to_robot[rng.choice(40, 15, replace=False)] = np.arange(15)
+    for count in (0, 1, 60):
+        first, second = rng.integers(0, 40, count), rng.integers(0, 40, count)
+        distances = rng.normal(0.0, 0.01, count)
+        if count > 1:
+            distances[1] = np.nan
+        robots_first, robots_second = shell_to_robot[first], shell_to_robot[second]
+        robots = (robots_first >= 0) & (robots_second >= 0)
+        *got, depth = robot_contacts(first, second, distances, shell_to_robot)
+        expected = robots_first[robots], robots_second[robots], distances[robots]
+        for mine, theirs in zip(got, expected, strict=True):
+            assert mine.dtype == theirs.dtype
+            assert np.array_equal(mine, theirs, equal_nan=True)
+        assert _same(depth, float(-expected[2].min(initial=0.0)))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_nearest_gap_matches(seed):
+    rng = np.random.default_rng(seed)
+    positions = rng.uniform(-1.0, 1.0, (30, 2))
+    obstacles = rng.uniform(-1.0, 1.0, (3, 2))
+    radii = np.array([0.1, 0.3, 0.05])
+    for spoil in (False, True):
+        if spoil:
+            positions[4, 1] = np.nan
+        gaps = pairwise_distances(positions, obstacles) - radii[None] - 0.035
+        assert _same(nearest_gap(positions, obstacles, radii, 0.035), float(gaps.min()))
