@@ -20,6 +20,7 @@ from scipy.spatial import cKDTree
 
 from ehgrn.lower.messages import Detections
 from ehgrn.scene import Noise
+from ehgrn.sim.sensors_kernels import noiseless_estimates, working_hits, working_pairs
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,8 @@ class Sensors:
     ) -> None:
         self.noise, self.sensing_range, self.neighbour_range = noise, sensing_range, neighbour_range
         self.rng = rng
+        self._noise_checked: Noise | None = None
+        self._no_noise = False
 
     def _normal(self, scale: float, shape: tuple[int, ...]) -> NDArray:
         return self.rng.normal(0.0, scale, shape) if scale > 0 else np.zeros(shape)
@@ -67,14 +70,44 @@ class Sensors:
 
         ``positions``/``headings`` are the truth, ``estimate`` the robots' own estimates.
         """
-        if len(objects) == 0:
-            return Detections.none(0)
-        hits = tree.query_ball_point(objects, reach)
-        items = np.repeat(np.arange(len(objects)), [len(h) for h in hits])
-        observers = np.fromiter(chain.from_iterable(hits), dtype=np.int64, count=len(items))
-        return self._seen_by_working(
-            positions, headings, estimate, active, observers, items, objects
+        (found,) = self.detect_groups(
+            tree, positions, headings, estimate, [(objects, reach)], active
         )
+        return found
+
+    def detect_groups(
+        self,
+        tree: cKDTree,
+        positions: NDArray,
+        headings: NDArray,
+        estimate: Estimate,
+        groups: list[tuple[NDArray, NDArray]],
+        active: NDArray[np.bool_],
+    ) -> list[Detections]:
+        """``detect`` for each group of ``(objects, reach)`` in turn, with one query of the
+        tree for all of them (each object's hits are its own either way)."""
+        queried = [group for group in groups if len(group[0])]
+        hits = (
+            tree.query_ball_point(
+                np.concatenate([objects for objects, _ in queried]),
+                np.concatenate([reach for _, reach in queried]),
+            )
+            if queried
+            else []
+        )
+        counts = np.fromiter(map(len, hits), dtype=np.int64, count=len(hits))
+        flat = np.fromiter(chain.from_iterable(hits), dtype=np.int64, count=int(counts.sum()))
+        found, first_item, first_hit = [], 0, 0
+        for objects, _ in groups:
+            if len(objects) == 0:
+                found.append(Detections.none(0))
+                continue
+            own = counts[first_item : first_item + len(objects)]
+            last_hit = first_hit + int(own.sum())
+            observers, items = working_hits(flat[first_hit:last_hit], own, active)
+            found.append(self._sightings(positions, headings, estimate, observers, items, objects))
+            first_item, first_hit = first_item + len(objects), last_hit
+        return found
 
     def neighbours(
         self,
@@ -87,32 +120,30 @@ class Sensors:
         """Robots within r_n of each working robot (stopped ones included: they are still
         there), both directions of every pair."""
         pairs = tree.query_pairs(self.neighbour_range, output_type="ndarray")
-        observers = np.concatenate([pairs[:, 0], pairs[:, 1]]).astype(np.int64)
-        items = np.concatenate([pairs[:, 1], pairs[:, 0]]).astype(np.int64)
-        return self._seen_by_working(
-            positions, headings, estimate, active, observers, items, positions
-        )
+        observers, items = working_pairs(pairs, active)
+        return self._sightings(positions, headings, estimate, observers, items, positions)
 
-    def _seen_by_working(
+    def _sightings(
         self,
         positions: NDArray,
         headings: NDArray,
         estimate: Estimate,
-        active: NDArray[np.bool_],
         observers: NDArray[np.int64],
         items: NDArray[np.int64],
         objects: NDArray,
     ) -> Detections:
         """The (observer, item) sightings of working observers, with their measurements."""
-        if not active.all():
-            keep = active[observers]
-            observers, items = observers[keep], items[keep]
-        return Detections(
-            observers,
-            items,
-            self._measure(positions, headings, estimate, observers, objects[items]),
-            len(objects),
-        )
+        if self._noiseless():
+            measured = noiseless_estimates(positions, estimate.positions, observers, items, objects)
+        else:
+            measured = self._measure(positions, headings, estimate, observers, objects[items])
+        return Detections(observers, items, measured, len(objects))
+
+    def _noiseless(self) -> bool:
+        """Whether ``noise`` is none at all (compared once per ``noise`` object)."""
+        if self._noise_checked is not self.noise:
+            self._noise_checked, self._no_noise = self.noise, self.noise == Noise()
+        return self._no_noise
 
     def _measure(
         self,
@@ -124,8 +155,6 @@ class Sensors:
     ) -> NDArray:
         """World-frame estimates of ``truth`` (E, 2) seen by ``observers`` (E,)."""
         offsets = truth - positions[observers]
-        if self.noise == Noise():
-            return estimate.positions[observers] + offsets
         body = _rotate(offsets, -headings[observers])
         body = body + self._normal(self.noise.sensing, body.shape)
         return estimate.positions[observers] + _rotate(body, estimate.headings[observers])

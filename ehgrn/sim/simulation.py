@@ -22,7 +22,6 @@ from ehgrn.errors import SimulationError
 from ehgrn.geometry import pairwise_distances
 from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
 from ehgrn.lower.grn import LowerLayerOptions
-from ehgrn.lower.messages import Detections
 from ehgrn.samples import Sample
 from ehgrn.scene import PROFILES, Scene
 from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build_arena, spawn_poses
@@ -270,27 +269,21 @@ class Simulation:
         obstacles = self._obstacle_positions(now)
         radii = scene.obstacle_radii
         reach = np.full(len(targets), scene.sensing_range)
+        seen_targets, seen_obstacles = self.sensors.detect_groups(
+            tree,
+            positions,
+            headings,
+            estimate,
+            [(targets, reach), (obstacles, scene.sensing_range + radii)],
+            active,
+        )
         return Sensing(
             time=now,
             positions=estimate.positions,
             headings=estimate.headings,
             active=active.copy(),
-            targets=self.sensors.detect(
-                tree, positions, headings, estimate, targets, reach, active
-            ),
-            obstacles=(
-                self.sensors.detect(
-                    tree,
-                    positions,
-                    headings,
-                    estimate,
-                    obstacles,
-                    scene.sensing_range + radii,
-                    active,
-                )
-                if len(obstacles)
-                else Detections.none(0)
-            ),
+            targets=seen_targets,
+            obstacles=seen_obstacles,
             obstacle_radii=radii,
             neighbours=self.sensors.neighbours(tree, positions, headings, estimate, active),
             inbox=self.radio.receive(round_index),
