@@ -50,11 +50,15 @@ class Sensors:
         return self.rng.normal(0.0, scale, shape) if scale > 0 else np.zeros(shape)
 
     def own_pose(self, positions: NDArray, headings: NDArray) -> Estimate:
-        count = len(positions)
+        count, noise = len(positions), self.noise
         return Estimate(
-            positions + self._normal(self.noise.localisation, (count, 2)),
-            headings + self._normal(self.noise.heading, (count,)),
+            positions + self._error(noise.localisation, (count, 2)),
+            headings + self._error(noise.heading, (count,)),
         )
+
+    def _error(self, scale: float, shape: tuple[int, ...]) -> NDArray | float:
+        """``_normal``, or a plain 0.0 (adds as its array of zeros would) without noise."""
+        return self._normal(scale, shape) if scale > 0 else 0.0
 
     def detect(
         self,

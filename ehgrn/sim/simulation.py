@@ -28,7 +28,7 @@ from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build
 from ehgrn.sim.radio import Radio, latency_rounds
 from ehgrn.sim.sensors import Estimate, Sensors
 from ehgrn.sim.simulation_kernels import (
-    all_finite,
+    diverged,
     largest_speed,
     nearest_gap,
     robot_contacts,
@@ -368,9 +368,8 @@ class Simulation:
         may shove it), or two robots inside each other (a contact deeper than
         ``PENETRATION_LIMIT`` x the body radius).
         """
-        bad = int(self._warning_counts[_INSTABILITY_INDICES].sum())
         problem = None
-        if bad or not all_finite(self.data.qpos):
+        if diverged(self._warning_counts, _INSTABILITY_INDICES, self.data.qpos):
             problem = "NaN or MuJoCo instability warning"
         else:
             if not hasattr(self, "_speed_limit"):

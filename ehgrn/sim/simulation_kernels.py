@@ -16,12 +16,16 @@ from ehgrn.lower.drive_kernels import maximum, minimum
 
 
 @njit(cache=True)
-def all_finite(values: NDArray) -> bool:
-    """``np.all(np.isfinite(values))`` of a 1-D array."""
-    for value in values:  # noqa: SIM110 (numba compiles no generator passed to all)
+def diverged(warning_counts: NDArray, instability_indices: NDArray, qpos: NDArray) -> bool:
+    """Whether MuJoCo warned of instability (a count at ``instability_indices`` of
+    ``warning_counts`` is nonzero) or ``qpos`` holds a NaN or an infinity."""
+    for index in instability_indices:
+        if warning_counts[index] != 0:
+            return True
+    for value in qpos:  # noqa: SIM110 (numba compiles no generator passed to any)
         if not np.isfinite(value):
-            return False
-    return True
+            return True
+    return False
 
 
 @njit(cache=True)

@@ -1,7 +1,7 @@
-"""The compiled sightings (``sim/sensors_kernels.py``) and the one-query ``detect_groups``
-give what the array code they replaced gave (main 3c834c4): the same sightings in the same
-order, the same measurements and the same noise draws, with stopped robots, noise and
-nothing in reach."""
+"""The compiled sightings (``sim/sensors_kernels.py``), the one-query ``detect_groups`` and
+the pose estimates give what the array code they replaced gave (main 3c834c4): the same
+sightings in the same order, the same measurements and the same noise draws, with stopped
+robots, noise and nothing in reach."""
 
 from itertools import chain
 
@@ -72,7 +72,10 @@ def test_sightings_match_the_array_version(seed, noise):
         new = Sensors(noise, 1.0, 0.4, np.random.default_rng(seed))
         old = _ArraySensors(noise, 0.4, np.random.default_rng(seed))
         estimate = new.own_pose(positions, headings)
-        old._normal(noise.localisation, (count, 2)), old._normal(noise.heading, (count,))
+        assert np.array_equal(
+            estimate.positions, positions + old._normal(noise.localisation, (count, 2))
+        )
+        assert np.array_equal(estimate.headings, headings + old._normal(noise.heading, (count,)))
         targets = rng.uniform(-2.0, 2.0, (3, 2))
         targets[1] = [50.0, 50.0]  # out of everyone's reach
         obstacles = rng.uniform(-2.0, 2.0, (2, 2))

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from ehgrn.geometry import pairwise_distances
-from ehgrn.sim.simulation_kernels import all_finite, largest_speed, nearest_gap, robot_contacts
+from ehgrn.sim.simulation_kernels import diverged, largest_speed, nearest_gap, robot_contacts
 
 
 def _same(mine: float, theirs: float) -> bool:
@@ -13,7 +13,7 @@ def _same(mine: float, theirs: float) -> bool:
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_finiteness_and_the_largest_speed_match(seed):
+def test_divergence_and_the_largest_speed_match(seed):
     rng = np.random.default_rng(seed)
     for count in (0, 1, 7, 50):
         values = rng.normal(0.0, 1.0, count)
@@ -22,7 +22,10 @@ def test_finiteness_and_the_largest_speed_match(seed):
             if spoil is not None and count:
                 values[rng.integers(count)] = spoil
                 velocity[rng.integers(count), rng.integers(2)] = spoil
-            assert all_finite(values) == bool(np.all(np.isfinite(values)))
+            for warnings in (np.zeros(7, np.int32), np.array([0, 0, 3, 0, 0, 1, 0], np.int32)):
+                for indices in (np.array([1, 3]), np.array([0, 2, 6]), np.zeros(0, np.int64)):
+                    expected = bool(int(warnings[indices].sum())) or not np.all(np.isfinite(values))
+                    assert diverged(warnings, indices, values) == expected
             speeds = np.hypot(velocity[:, 0], velocity[:, 1])
             assert _same(largest_speed(velocity), float(speeds.max(initial=0.0)))
             if count:
