@@ -35,8 +35,7 @@ from numpy.typing import NDArray
 from ehgrn.lower.messages import Detections
 from ehgrn.lower.safety_kernels import (
     brake_bounds,
-    near_obstacles,
-    scatter_sightings,
+    obstacle_tables,
     update_velocities,
 )
 from ehgrn.upper.options import option
@@ -146,13 +145,16 @@ class ObstacleVelocityEstimator:
         self.history = np.full((self.window + 1, robot_count, obstacle_count, 2), np.nan)
         self.steps = 0
 
+    def advance(self) -> int:
+        """Count one more step; returns the history row it writes."""
+        self.steps += 1
+        return self.steps % len(self.history)
+
     def update(self, positions: NDArray, visible: NDArray, period: float) -> NDArray:
         """``positions`` (N, O, 2) sensed now (m), ``visible`` (N, O); returns (N, O, 2) m/s."""
-        self.steps += 1
-        now = self.steps % len(self.history)
         return update_velocities(
             self.history,
-            now,
+            self.advance(),
             np.asarray(positions, dtype=float),
             np.asarray(visible, dtype=np.bool_),
             float(period),
@@ -340,24 +342,19 @@ class SafetyLayer:
         obstacles = len(obstacle_radii)
         if obstacles == 0:
             return velocity, None
-        sensed, obstacle_visible = scatter_sightings(
-            detections.observers,
-            detections.items,
-            detections.positions,
-            self.robot_count,
-            obstacles,
-        )
         if self.estimator is None:
             self.estimator = ObstacleVelocityEstimator(
                 self.robot_count, obstacles, self.options.velocity_window
             )
-        estimates = self.estimator.update(sensed, obstacle_visible, period)
         options = self.options
-        near = near_obstacles(
+        sensed, obstacle_visible, estimates, near = obstacle_tables(
+            detections.observers,
+            detections.items,
+            detections.positions,
+            self.estimator.history,
+            self.estimator.advance(),
+            float(period),
             positions,
-            sensed,
-            obstacle_visible,
-            estimates,
             obstacle_radii,
             self.body_radius,
             options.route_distance,

@@ -126,3 +126,41 @@ def brake_bounds(
     for i in range(len(braked)):
         braked[i] = maximum(braked[i], minimum(low[i], high[i]))
     return braked
+
+
+@njit(cache=True)
+def obstacle_tables(
+    observers: NDArray,
+    items: NDArray,
+    sighted_at: NDArray,
+    history: NDArray,
+    now: int,
+    period: float,
+    positions: NDArray,
+    radii: NDArray,
+    body_radius: float,
+    route_distance: float,
+    cap: float,
+    gamma: float,
+    margin: float,
+) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """``scatter_sightings``, ``update_velocities`` and ``near_obstacles`` in one call: the
+    sensed positions (N, O, 2), visibility (N, O), velocity estimates (N, O, 2) and the
+    robots near an obstacle, for ``SafetyLayer.filter``."""
+    sensed, visible = scatter_sightings(
+        observers, items, sighted_at, history.shape[1], history.shape[2]
+    )
+    estimates = update_velocities(history, now, sensed, visible, period)
+    near = near_obstacles(
+        positions,
+        sensed,
+        visible,
+        estimates,
+        radii,
+        body_radius,
+        route_distance,
+        cap,
+        gamma,
+        margin,
+    )
+    return sensed, visible, estimates, near

@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 
 from ehgrn.lower.messages import Detections
 from ehgrn.scene import Noise
-from ehgrn.sim.sensors_kernels import noiseless_estimates, working_hits, working_pairs
+from ehgrn.sim.sensors_kernels import hit_sightings, pair_sightings
 
 
 @dataclass(frozen=True)
@@ -108,8 +108,16 @@ class Sensors:
                 continue
             own = counts[first_item : first_item + len(objects)]
             last_hit = first_hit + int(own.sum())
-            observers, items = working_hits(flat[first_hit:last_hit], own, active)
-            found.append(self._sightings(positions, headings, estimate, observers, items, objects))
+            sightings = hit_sightings(
+                flat[first_hit:last_hit],
+                own,
+                active,
+                self._noiseless(),
+                positions,
+                estimate.positions,
+                objects,
+            )
+            found.append(self._measured(positions, headings, estimate, sightings, objects))
             first_item, first_hit = first_item + len(objects), last_hit
         return found
 
@@ -124,22 +132,21 @@ class Sensors:
         """Robots within r_n of each working robot (stopped ones included: they are still
         there), both directions of every pair."""
         pairs = tree.query_pairs(self.neighbour_range, output_type="ndarray")
-        observers, items = working_pairs(pairs, active)
-        return self._sightings(positions, headings, estimate, observers, items, positions)
+        sightings = pair_sightings(pairs, active, self._noiseless(), positions, estimate.positions)
+        return self._measured(positions, headings, estimate, sightings, positions)
 
-    def _sightings(
+    def _measured(
         self,
         positions: NDArray,
         headings: NDArray,
         estimate: Estimate,
-        observers: NDArray[np.int64],
-        items: NDArray[np.int64],
+        sightings: tuple[NDArray[np.int64], NDArray[np.int64], NDArray],
         objects: NDArray,
     ) -> Detections:
-        """The (observer, item) sightings of working observers, with their measurements."""
-        if self._noiseless():
-            measured = noiseless_estimates(positions, estimate.positions, observers, items, objects)
-        else:
+        """The (observer, item, noiseless estimate) ``sightings`` of working observers as
+        detections, measured with noise if there is any."""
+        observers, items, measured = sightings
+        if not self._noiseless():
             measured = self._measure(positions, headings, estimate, observers, objects[items])
         return Detections(observers, items, measured, len(objects))
 

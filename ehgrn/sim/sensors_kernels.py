@@ -68,3 +68,38 @@ def noiseless_estimates(
             offset = objects[item, d] - positions[observer, d]
             measured[k, d] = estimated[observer, d] + offset
     return measured
+
+
+@njit(cache=True)
+def hit_sightings(
+    hits: NDArray,
+    counts: NDArray,
+    active: NDArray,
+    noiseless: bool,
+    positions: NDArray,
+    estimated: NDArray,
+    objects: NDArray,
+) -> tuple[NDArray, NDArray, NDArray]:
+    """``working_hits`` and, ``noiseless``, their ``noiseless_estimates`` (else none, (0,
+    2)) in one call."""
+    observers, items = working_hits(hits, counts, active)
+    if noiseless:
+        return (
+            observers,
+            items,
+            noiseless_estimates(positions, estimated, observers, items, objects),
+        )
+    return observers, items, np.empty((0, 2))
+
+
+@njit(cache=True)
+def pair_sightings(
+    pairs: NDArray, active: NDArray, noiseless: bool, positions: NDArray, estimated: NDArray
+) -> tuple[NDArray, NDArray, NDArray]:
+    """``working_pairs`` and, ``noiseless``, their ``noiseless_estimates`` (else none, (0,
+    2)) in one call."""
+    observers, items = working_pairs(pairs, active)
+    if noiseless:
+        measured = noiseless_estimates(positions, estimated, observers, items, positions)
+        return observers, items, measured
+    return observers, items, np.empty((0, 2))

@@ -27,12 +27,7 @@ from ehgrn.scene import PROFILES, Scene
 from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build_arena, spawn_poses
 from ehgrn.sim.radio import Radio, latency_rounds
 from ehgrn.sim.sensors import Estimate, Sensors
-from ehgrn.sim.simulation_kernels import (
-    diverged,
-    largest_speed,
-    nearest_gap,
-    robot_contacts,
-)
+from ehgrn.sim.simulation_kernels import closest_approach, physics_checks, robot_contacts
 from ehgrn.sim.targets import TargetMotion
 from ehgrn.upper.genome import Genome, resolve_genome
 from ehgrn.upper.options import UpperLayerOptions
@@ -339,10 +334,13 @@ class Simulation:
         gap closes at most at the obstacle's top speed plus twice the faster of the robots'
         cap and their present speed (a shoved robot), with 2 cm to spare."""
         positions, _ = self.poses()
-        gap = nearest_gap(
-            positions, self._obstacle_positions(self.time), self._obstacle_radii, BODY_RADIUS
+        gap, fastest = closest_approach(
+            positions,
+            self._obstacle_positions(self.time),
+            self._obstacle_radii,
+            BODY_RADIUS,
+            self.arena.planar_velocities(self.data.qvel),
         )
-        fastest = largest_speed(self.arena.planar_velocities(self.data.qvel))
         robot_speed = max(self.scene.max_speed, fastest)
         reach = self.control_period * (self._obstacle_speed + 2 * robot_speed) + 0.02
         return bool(gap <= reach)
@@ -369,7 +367,18 @@ class Simulation:
         ``PENETRATION_LIMIT`` x the body radius).
         """
         problem = None
-        if diverged(self._warning_counts, _INSTABILITY_INDICES, self.data.qpos):
+        contacts = self.data.contact  # the ncon contacts of the last step
+        bad, speed, *robots, depth = physics_checks(
+            self._warning_counts,
+            _INSTABILITY_INDICES,
+            self.data.qpos,
+            self.arena.planar_velocities(self.data.qvel),
+            contacts.geom1,
+            contacts.geom2,
+            contacts.dist,
+            self._shell_to_robot,
+        )
+        if bad:
             problem = "NaN or MuJoCo instability warning"
         else:
             if not hasattr(self, "_speed_limit"):
@@ -377,10 +386,8 @@ class Simulation:
                     [_path_speed(o.trajectory) for o in self.scene.obstacles], default=0.0
                 )
                 self._speed_limit = SPEED_LIMIT_FACTOR * max(self.scene.max_speed, fastest)
-            speed = largest_speed(self.arena.planar_velocities(self.data.qvel))
             self._fastest = speed  # both kept for _observe_window, after the same step
-            *contacts, depth = self._robot_contacts_and_depth()
-            self._robot_contacts_now = tuple(contacts)
+            self._robot_contacts_now = tuple(robots)
             if speed > self._speed_limit:
                 problem = f"a robot at {speed:.3g} m/s, past {self._speed_limit:.3g} m/s"
             elif depth > PENETRATION_LIMIT * BODY_RADIUS:
@@ -394,12 +401,10 @@ class Simulation:
     def _robot_contacts(self) -> tuple[NDArray, NDArray, NDArray]:
         """The robot-robot contacts now: the two robots of each and its distance (m,
         negative: overlap)."""
-        return self._robot_contacts_and_depth()[:3]
-
-    def _robot_contacts_and_depth(self) -> tuple[NDArray, NDArray, NDArray, float]:
-        """``_robot_contacts`` and the deepest overlap among them (m, 0 if none)."""
         contacts = self.data.contact  # the ncon contacts of the last step
-        return robot_contacts(contacts.geom1, contacts.geom2, contacts.dist, self._shell_to_robot)
+        return robot_contacts(contacts.geom1, contacts.geom2, contacts.dist, self._shell_to_robot)[
+            :3
+        ]
 
     def _observe_window(self) -> None:
         """What a sample instant could miss, kept since the last sample: new robot contacts,

@@ -74,3 +74,38 @@ def nearest_gap(
             )
             nearest = minimum(nearest, distance - radii[o] - body_radius)
     return nearest
+
+
+@njit(cache=True)
+def physics_checks(
+    warning_counts: NDArray,
+    instability_indices: NDArray,
+    qpos: NDArray,
+    velocity: NDArray,
+    first_geoms: NDArray,
+    second_geoms: NDArray,
+    distances: NDArray,
+    shell_to_robot: NDArray,
+) -> tuple[bool, float, NDArray, NDArray, NDArray, float]:
+    """``diverged``, ``largest_speed`` and ``robot_contacts`` in one call, for
+    ``Simulation._check_physics``."""
+    first, second, distance, depth = robot_contacts(
+        first_geoms, second_geoms, distances, shell_to_robot
+    )
+    return (
+        diverged(warning_counts, instability_indices, qpos),
+        largest_speed(velocity),
+        first,
+        second,
+        distance,
+        depth,
+    )
+
+
+@njit(cache=True)
+def closest_approach(
+    positions: NDArray, obstacles: NDArray, radii: NDArray, body_radius: float, velocity: NDArray
+) -> tuple[float, float]:
+    """``nearest_gap`` and ``largest_speed`` in one call, for
+    ``Simulation._obstacle_within_reach``."""
+    return nearest_gap(positions, obstacles, radii, body_radius), largest_speed(velocity)

@@ -7,7 +7,7 @@ import pytest
 
 from ehgrn.lower.messages import Detections
 from ehgrn.lower.safety import ObstacleVelocityEstimator, neighbour_brake
-from ehgrn.lower.safety_kernels import near_obstacles, scatter_sightings
+from ehgrn.lower.safety_kernels import near_obstacles, obstacle_tables, scatter_sightings
 
 
 def _array_scatter(observers, items, positions, robots, obstacles):
@@ -135,3 +135,28 @@ def test_the_neighbour_brake_matches_the_array_version(seed):
             )
             for mine, theirs in zip(got, expected, strict=True):
                 assert np.array_equal(mine, theirs, equal_nan=True)
+
+
+def test_the_obstacle_tables_in_one_call_match_the_array_version():
+    rng = np.random.default_rng(7)
+    robots, obstacles, window = 30, 2, 3
+    history = np.full((window + 1, robots, obstacles, 2), np.nan)
+    reference = history.copy()
+    radii = np.array([0.3, 0.1])
+    for step in range(1, 12):
+        sightings = 40
+        observers = rng.integers(0, robots, sightings)
+        items = rng.integers(0, obstacles, sightings)
+        sighted_at = rng.uniform(-1.0, 1.0, (sightings, 2))
+        positions = rng.uniform(-1.0, 1.0, (robots, 2))
+        arguments = (0.02, 0.1, 0.1, 2.0, 0.01)
+        got = obstacle_tables(
+            observers, items, sighted_at, history, step % len(history), 0.05, positions, radii,
+            *arguments,
+        )  # fmt: skip
+        sensed, visible = _array_scatter(observers, items, sighted_at, robots, obstacles)
+        estimates = _array_update(reference, step, sensed, visible, 0.05)
+        near = _array_near(positions, sensed, visible, estimates, radii, *arguments)
+        for mine, theirs in zip(got, (sensed, visible, estimates, near), strict=True):
+            assert np.array_equal(mine, theirs)
+        assert np.array_equal(history, reference, equal_nan=True)

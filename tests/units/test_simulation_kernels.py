@@ -5,7 +5,14 @@ import numpy as np
 import pytest
 
 from ehgrn.geometry import pairwise_distances
-from ehgrn.sim.simulation_kernels import diverged, largest_speed, nearest_gap, robot_contacts
+from ehgrn.sim.simulation_kernels import (
+    closest_approach,
+    diverged,
+    largest_speed,
+    nearest_gap,
+    physics_checks,
+    robot_contacts,
+)
 
 
 def _same(mine: float, theirs: float) -> bool:
@@ -50,6 +57,17 @@ def test_robot_contacts_match(seed):
             assert mine.dtype == theirs.dtype
             assert np.array_equal(mine, theirs, equal_nan=True)
         assert _same(depth, float(-expected[2].min(initial=0.0)))
+        velocity = rng.normal(0.0, 0.1, (15, 2))
+        qpos = rng.normal(0.0, 1.0, 30)
+        warnings = np.array([0, 0, count % 2, 0, 0, 0, 0], np.int32)
+        bad, speed, *robots, deepest = physics_checks(
+            warnings, np.array([2, 5]), qpos, velocity, first, second, distances, shell_to_robot
+        )
+        assert bad == bool(count % 2)
+        assert speed == float(np.hypot(velocity[:, 0], velocity[:, 1]).max(initial=0.0))
+        for mine, theirs in zip(robots, expected, strict=True):
+            assert np.array_equal(mine, theirs, equal_nan=True)
+        assert _same(deepest, depth)
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -63,3 +81,6 @@ def test_the_nearest_gap_matches(seed):
             positions[4, 1] = np.nan
         gaps = pairwise_distances(positions, obstacles) - radii[None] - 0.035
         assert _same(nearest_gap(positions, obstacles, radii, 0.035), float(gaps.min()))
+        gap, fastest = closest_approach(positions, obstacles, radii, 0.035, positions)
+        assert _same(gap, float(gaps.min()))
+        assert _same(fastest, float(np.hypot(positions[:, 0], positions[:, 1]).max()))
