@@ -24,6 +24,7 @@ from ehgrn.lower.claims import (
     claim_round,
 )
 from ehgrn.lower.drive import wheel_speeds
+from ehgrn.lower.drive_kernels import hold_stopped, slot_distances
 from ehgrn.lower.grn import LowerLayerOptions, grn_step
 from ehgrn.lower.grn_kernels import pushes
 from ehgrn.lower.messages import (
@@ -516,7 +517,6 @@ class SwarmController:
             self.lower_options,
             self.settings.control_period,
         )
-        self.internal_state[~sensing.active] = 0.0
         cap = self.settings.max_speed * (1.0 - self.settings.speed_margin)
         limits = None
         if self.safety is not None:
@@ -539,11 +539,10 @@ class SwarmController:
             self.settings.wheel_radius,
             arrival_speed=self.lower_options.arrival_speed,
             forward_limits=limits,
-            slot_distance=np.hypot(*(sensing.positions - self.steering_to).T),
+            slot_distance=slot_distances(sensing.positions, self.steering_to),
             hold_distance=self.lower_options.hold_distance,
         )
-        left[~sensing.active] = 0.0
-        right[~sensing.active] = 0.0
+        hold_stopped(sensing.active, self.internal_state, left, right)
         return left, right
 
     def _brake_for_neighbours(

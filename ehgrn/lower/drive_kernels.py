@@ -112,3 +112,22 @@ def wheel_rims(
             left[i] = rim_left / scale / wheel_radius
             right[i] = rim_right / scale / wheel_radius
     return left, right
+
+
+@njit(cache=True)
+def slot_distances(positions: NDArray, slots: NDArray) -> NDArray:
+    """Each robot's distance (m) to the slot it steers to, NaN without one (N,)."""
+    distances = np.empty(len(positions))
+    for i in range(len(positions)):
+        distances[i] = np.hypot(positions[i, 0] - slots[i, 0], positions[i, 1] - slots[i, 1])
+    return distances
+
+
+@njit(cache=True)
+def hold_stopped(active: NDArray, internal_state: NDArray, left: NDArray, right: NDArray) -> None:
+    """A stopped robot (not ``active``) keeps no internal state P and turns no wheel: its
+    rows of ``internal_state`` (N, 2) and its ``left`` and ``right`` (N,) set to zero."""
+    for i in range(len(active)):
+        if not active[i]:
+            internal_state[i, 0] = internal_state[i, 1] = 0.0
+            left[i] = right[i] = 0.0

@@ -155,7 +155,9 @@ class Simulation:
             (_path_speed(o.trajectory) for o in scene.obstacles),
             default=0.0,
         )
-        self._obstacle_radii = scene.obstacle_radii
+        self._obstacle_radii = scene.obstacle_radii  # and the reach of sensing, per step
+        self._target_reach = np.full(len(scene.targets), scene.sensing_range)
+        self._obstacle_reach = scene.sensing_range + self._obstacle_radii
         self._render: tuple[mujoco.MjModel, mujoco.MjData] | None = None
         self._obstacles_at: dict[float, NDArray] = {}  # the last two instants asked for
         self.reset()
@@ -257,19 +259,18 @@ class Simulation:
     ) -> Sensing:
         """``sense`` on the true poses now and a KD-tree over all robots' positions (the
         control step shares it with the radio)."""
-        scene, now, active = self.scene, self.time, self.active
+        now, active = self.time, self.active
         estimate = self.sensors.own_pose(positions, headings)
         self.estimate = estimate
         targets = self.target_positions()
         obstacles = self._obstacle_positions(now)
-        radii = scene.obstacle_radii
-        reach = np.full(len(targets), scene.sensing_range)
+        radii = self._obstacle_radii
         seen_targets, seen_obstacles = self.sensors.detect_groups(
             tree,
             positions,
             headings,
             estimate,
-            [(targets, reach), (obstacles, scene.sensing_range + radii)],
+            [(targets, self._target_reach), (obstacles, self._obstacle_reach)],
             active,
         )
         return Sensing(

@@ -34,6 +34,7 @@ class TargetMotion:
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
         self.evade = scene.evade or (None,) * len(scene.targets)
+        self._still = self.static  # then every step would write the same positions again
         self.reset()
 
     def reset(self) -> None:
@@ -46,6 +47,8 @@ class TargetMotion:
 
     def step(self, time: float, period: float, robots: NDArray, active: NDArray) -> None:
         """Advance to ``time`` (s) over one control ``period`` (s) given the robots' truth."""
+        if self._still:
+            return
         planned = self.scene.target_positions(time)
         tree = cKDTree(robots[active]) if any(self.evade) and active.any() else None
         for index, evade in enumerate(self.evade):

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from ehgrn.lower.drive import wheel_speeds
+from ehgrn.lower.drive_kernels import hold_stopped, slot_distances
 
 
 def _array_wheel_speeds(
@@ -85,3 +86,27 @@ def test_no_robots_give_no_wheel_speeds():
         strict=True,
     ):
         assert mine.shape == theirs.shape == (0,)
+
+
+def test_slot_distances_and_stopped_robots_match_the_array_version():
+    rng = np.random.default_rng(3)
+    count = 50
+    positions = rng.normal(0.0, 1.0, (count, 2))
+    slots = rng.normal(0.0, 1.0, (count, 2))
+    slots[::4] = np.nan
+    slots[1::9, 1] = np.inf
+    expected = np.hypot(*(positions - slots).T)
+    assert np.array_equal(slot_distances(positions, slots), expected, equal_nan=True)
+    assert slot_distances(np.zeros((0, 2)), np.zeros((0, 2))).shape == (0,)
+    active = rng.random(count) < 0.6
+    state, left, right = (
+        rng.normal(0.0, 1.0, (count, 2)),
+        rng.normal(size=count),
+        rng.normal(size=count),
+    )
+    expected = [state.copy(), left.copy(), right.copy()]
+    for array in expected:
+        array[~active] = 0.0
+    hold_stopped(active, state, left, right)
+    for mine, theirs in zip((state, left, right), expected, strict=True):
+        assert np.array_equal(mine, theirs)
