@@ -86,5 +86,10 @@ def grn_step(
         has_slot,
         np.asarray(internal_state, dtype=float),
         np.asarray(diffused, dtype=float),
-        *(float(value) for value in (o.a, o.m, o.c, o.r, o.b, time_step)),
+        float(o.a),
+        float(o.m),
+        float(o.c),
+        float(o.r),
+        float(o.b),
+        float(time_step),
     )

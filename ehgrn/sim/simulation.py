@@ -243,7 +243,7 @@ class Simulation:
     def _move_mocap(self, at: float) -> None:
         if self._static_mocap and at > 0:
             return
-        if len(self.arena.target_mocap):
+        if len(self.arena.target_mocap) and not (self.targets.static and at > 0):
             self.data.mocap_pos[self.arena.target_mocap, :2] = self.targets.positions
         if len(self.arena.obstacle_mocap):
             self.data.mocap_pos[self.arena.obstacle_mocap, :2] = self._obstacle_positions(at)

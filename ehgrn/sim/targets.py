@@ -8,6 +8,8 @@ those robots (straight away from a single robot), and stands while none is withi
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
@@ -34,20 +36,20 @@ class TargetMotion:
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
         self.evade = scene.evade or (None,) * len(scene.targets)
-        self._still = self.static  # then every step would write the same positions again
         self.reset()
 
     def reset(self) -> None:
         self.fleeing = np.zeros(len(self.scene.targets), dtype=bool)
         self.positions = np.array(self.scene.target_positions(0.0), dtype=float)
 
-    @property
+    @cached_property
     def static(self) -> bool:
+        """Whether the targets never move (then a step would write the same positions)."""
         return not any(self.evade) and all(len(t.times) == 1 for t in self.scene.targets)
 
     def step(self, time: float, period: float, robots: NDArray, active: NDArray) -> None:
         """Advance to ``time`` (s) over one control ``period`` (s) given the robots' truth."""
-        if self._still:
+        if self.static:
             return
         planned = self.scene.target_positions(time)
         tree = cKDTree(robots[active]) if any(self.evade) and active.any() else None
