@@ -74,6 +74,7 @@ class Sensors:
 
         ``positions``/``headings`` are the truth, ``estimate`` the robots' own estimates.
         """
+        reach = np.broadcast_to(np.asarray(reach, dtype=float), (len(objects),))
         (found,) = self.detect_groups(
             tree, positions, headings, estimate, [(objects, reach)], active
         )

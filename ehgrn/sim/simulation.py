@@ -403,9 +403,10 @@ class Simulation:
         """The robot-robot contacts now: the two robots of each and its distance (m,
         negative: overlap)."""
         contacts = self.data.contact  # the ncon contacts of the last step
-        return robot_contacts(contacts.geom1, contacts.geom2, contacts.dist, self._shell_to_robot)[
-            :3
-        ]
+        first, second, distance, _ = robot_contacts(
+            contacts.geom1, contacts.geom2, contacts.dist, self._shell_to_robot
+        )
+        return first, second, distance
 
     def _observe_window(self) -> None:
         """What a sample instant could miss, kept since the last sample: new robot contacts,

@@ -90,6 +90,11 @@ def test_sightings_match_the_array_version(seed, noise):
             for mine, (objects, reach) in zip(got, groups, strict=True):
                 _same(mine, old.detect(tree, positions, headings, estimate, objects, reach, active))
             (alone,) = groups[:1]
+            if len(alone[0]):
+                _same(
+                    new.detect(tree, positions, headings, estimate, alone[0], 1.0, active),
+                    old.detect(tree, positions, headings, estimate, alone[0], 1.0, active),
+                )
             _same(
                 new.detect(tree, positions, headings, estimate, *alone, active),
                 old.detect(tree, positions, headings, estimate, *alone, active),
