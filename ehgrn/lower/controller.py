@@ -26,7 +26,7 @@ from ehgrn.lower.claims import (
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.drive_kernels import hold_stopped, slot_distances
 from ehgrn.lower.grn import LowerLayerOptions, grn_step
-from ehgrn.lower.grn_kernels import pushes
+from ehgrn.lower.grn_kernels import organisers_heard, pushes
 from ehgrn.lower.messages import (
     NOBODY,
     Detections,
@@ -670,13 +670,13 @@ class SwarmController:
         if not lost.any() or len(self.memory) == 0:
             return
         memory = self.memory
-        leads = memory.values["organising"] & lost[memory.receivers]
-        receivers = memory.receivers[leads]
-        heard = np.bincount(receivers, minlength=self.robot_count)
-        total = np.zeros((self.robot_count, 2))
-        np.add.at(total, receivers, memory.values["position"][leads])
-        follow = heard > 0
-        self.steering_to[follow] = total[follow] / heard[follow, None]
+        organisers_heard(
+            memory.receivers,
+            memory.values["organising"],
+            memory.values["position"],
+            lost,
+            self.steering_to,
+        )
 
     def _diffusion(self, sensing: Sensing) -> NDArray:
         """D of Eqs. 15-16 over the robots and obstacles each robot senses within r_n

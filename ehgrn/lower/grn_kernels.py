@@ -101,3 +101,29 @@ def _push(pushed: NDArray, positions: NDArray, observer: int, x: float, y: float
     if distance > 1e-9:
         pushed[observer, 0] += offset_x / distance
         pushed[observer, 1] += offset_y / distance
+
+
+@njit(cache=True)
+def organisers_heard(
+    receivers: NDArray,
+    organising: NDArray,
+    positions: NDArray,
+    lost: NDArray,
+    steering_to: NDArray,
+) -> None:
+    """Each ``lost`` robot that heard of organising robots (edge k: ``receivers[k]`` heard
+    a robot at ``positions[k]``, ``organising[k]``) steers to their mean position: its row
+    of ``steering_to`` (N, 2) is set; the sums run in edge order."""
+    count = len(lost)
+    heard = np.zeros(count, dtype=np.int64)
+    total = np.zeros((count, 2))
+    for k in range(len(receivers)):
+        receiver = receivers[k]
+        if organising[k] and lost[receiver]:
+            heard[receiver] += 1
+            total[receiver, 0] += positions[k, 0]
+            total[receiver, 1] += positions[k, 1]
+    for i in range(count):
+        if heard[i] > 0:
+            steering_to[i, 0] = total[i, 0] / heard[i]
+            steering_to[i, 1] = total[i, 1] / heard[i]

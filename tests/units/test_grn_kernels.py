@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
-from ehgrn.lower.grn_kernels import pushes
+from ehgrn.lower.grn_kernels import organisers_heard, pushes
 
 
 def _array_grn_step(positions, internal_state, slots, diffused, options, time_step):
@@ -82,3 +82,29 @@ def test_diffusion_matches_the_array_version(seed):
             expected = _array_controller_diffusion(positions, robots, sightings, radii, 0.4)
             got = pushes(positions, *robots, *sightings, radii, 0.4)
             assert np.array_equal(got, expected)
+
+
+def _array_follow(receivers, organising, positions, lost, steering_to):
+    """``SwarmController._follow_organisers`` before the kernel, past its early return."""
+    leads = organising & lost[receivers]
+    heard = np.bincount(receivers[leads], minlength=len(lost))
+    total = np.zeros((len(lost), 2))
+    np.add.at(total, receivers[leads], positions[leads])
+    follow = heard > 0
+    steering_to[follow] = total[follow] / heard[follow, None]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_following_organisers_matches_the_array_version(seed):
+    rng = np.random.default_rng(seed)
+    count = 40
+    for edges in (0, 1, 200):
+        receivers = rng.integers(0, count, edges)
+        organising = rng.random(edges) < 0.4
+        positions = rng.normal(0.0, 1.0, (edges, 2))
+        lost = rng.random(count) < 0.5
+        steering_to = np.where(rng.random((count, 1)) < 0.5, np.nan, rng.normal(size=(count, 2)))
+        expected = steering_to.copy()
+        _array_follow(receivers, organising, positions, lost, expected)
+        organisers_heard(receivers, organising, positions, lost, steering_to)
+        assert np.array_equal(steering_to, expected, equal_nan=True)
