@@ -24,7 +24,9 @@ from ehgrn.lower.claims import (
     claim_round,
 )
 from ehgrn.lower.drive import wheel_speeds
-from ehgrn.lower.grn import LowerLayerOptions, diffusion, grn_step
+from ehgrn.lower.drive_kernels import hold_stopped, slot_distances
+from ehgrn.lower.grn import LowerLayerOptions, grn_step
+from ehgrn.lower.grn_kernels import organisers_heard, pushes
 from ehgrn.lower.message_kernels import newest_versions
 from ehgrn.lower.messages import (
     NOBODY,
@@ -522,7 +524,6 @@ class SwarmController:
             self.lower_options,
             self.settings.control_period,
         )
-        self.internal_state[~sensing.active] = 0.0
         cap = self.settings.max_speed * (1.0 - self.settings.speed_margin)
         limits = None
         if self.safety is not None:
@@ -545,11 +546,10 @@ class SwarmController:
             self.settings.wheel_radius,
             arrival_speed=self.lower_options.arrival_speed,
             forward_limits=limits,
-            slot_distance=np.hypot(*(sensing.positions - self.steering_to).T),
+            slot_distance=slot_distances(sensing.positions, self.steering_to),
             hold_distance=self.lower_options.hold_distance,
         )
-        left[~sensing.active] = 0.0
-        right[~sensing.active] = 0.0
+        hold_stopped(sensing.active, self.internal_state, left, right)
         return left, right
 
     def _brake_for_neighbours(
@@ -677,25 +677,28 @@ class SwarmController:
         if not lost.any() or len(self.memory) == 0:
             return
         memory = self.memory
-        leads = memory.values["organising"] & lost[memory.receivers]
-        receivers = memory.receivers[leads]
-        heard = np.bincount(receivers, minlength=self.robot_count)
-        total = np.zeros((self.robot_count, 2))
-        np.add.at(total, receivers, memory.values["position"][leads])
-        follow = heard > 0
-        self.steering_to[follow] = total[follow] / heard[follow, None]
+        organisers_heard(
+            memory.receivers,
+            memory.values["organising"],
+            memory.values["position"],
+            lost,
+            self.steering_to,
+        )
 
     def _diffusion(self, sensing: Sensing) -> NDArray:
         """D of Eqs. 15-16 over the robots and obstacles each robot senses within r_n
         (obstacles by their surface), from its own estimates."""
-        reach = self.settings.neighbourhood_radius
-        positions = sensing.positions
         robots, obstacles = sensing.neighbours, sensing.obstacles
-        gaps = np.linalg.norm(obstacles.positions - positions[obstacles.observers], axis=1)
-        near = gaps - sensing.obstacle_radii[obstacles.items] < reach
-        observers = np.concatenate([robots.observers, obstacles.observers[near]])
-        sources = np.vstack([robots.positions, obstacles.positions[near]])
-        return diffusion(positions, observers, sources)
+        return pushes(
+            sensing.positions,
+            robots.observers,
+            robots.positions,
+            obstacles.observers,
+            obstacles.items,
+            obstacles.positions,
+            sensing.obstacle_radii,
+            self.settings.neighbourhood_radius,
+        )
 
 
 def _groups(keys: NDArray[np.int64], where: NDArray[np.bool_]):

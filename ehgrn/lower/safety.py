@@ -33,6 +33,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn.lower.messages import Detections
+from ehgrn.lower.safety_kernels import (
+    brake_bounds,
+    obstacle_tables,
+    update_velocities,
+)
 from ehgrn.upper.options import option
 
 _EPS = 1e-9
@@ -140,20 +145,20 @@ class ObstacleVelocityEstimator:
         self.history = np.full((self.window + 1, robot_count, obstacle_count, 2), np.nan)
         self.steps = 0
 
+    def advance(self) -> int:
+        """Count one more step; returns the history row it writes."""
+        self.steps += 1
+        return self.steps % len(self.history)
+
     def update(self, positions: NDArray, visible: NDArray, period: float) -> NDArray:
         """``positions`` (N, O, 2) sensed now (m), ``visible`` (N, O); returns (N, O, 2) m/s."""
-        self.steps += 1
-        slots = len(self.history)
-        now = self.steps % slots
-        self.history[now] = np.where(visible[..., None], positions, np.nan)
-        order = (now - np.arange(1, slots)) % slots  # lags 1 .. window
-        seen = np.isfinite(self.history[order, ..., 0])  # (W, N, O): sighting at each lag
-        lag = np.cumprod(seen, axis=0).sum(axis=0)  # the unbroken run of sightings (N, O)
-        oldest = np.take_along_axis(
-            self.history[order], np.maximum(lag - 1, 0)[None, ..., None], axis=0
-        )[0]
-        velocity = (self.history[now] - oldest) / (np.maximum(lag, 1)[..., None] * period)
-        return np.where(((lag > 0) & visible)[..., None], velocity, 0.0)
+        return update_velocities(
+            self.history,
+            self.advance(),
+            np.asarray(positions, dtype=float),
+            np.asarray(visible, dtype=np.bool_),
+            float(period),
+        )
 
 
 def barrier_constraints(
@@ -337,20 +342,26 @@ class SafetyLayer:
         obstacles = len(obstacle_radii)
         if obstacles == 0:
             return velocity, None
-        sensed = np.zeros((self.robot_count, obstacles, 2))
-        obstacle_visible = np.zeros((self.robot_count, obstacles), dtype=bool)
-        sensed[detections.observers, detections.items] = detections.positions
-        obstacle_visible[detections.observers, detections.items] = True
         if self.estimator is None:
             self.estimator = ObstacleVelocityEstimator(
                 self.robot_count, obstacles, self.options.velocity_window
             )
-        estimates = self.estimator.update(sensed, obstacle_visible, period)
-        offsets = positions[:, None, :] - sensed
-        gaps = np.hypot(offsets[..., 0], offsets[..., 1]) - obstacle_radii - self.body_radius
-        speeds = np.hypot(estimates[..., 0], estimates[..., 1])
-        reach = np.maximum(self.options.route_distance, (speeds + cap) / self.options.gamma)
-        near = np.flatnonzero(np.any(obstacle_visible & (gaps < reach + self.options.margin), 1))
+        options = self.options
+        sensed, obstacle_visible, estimates, near = obstacle_tables(
+            detections.observers,
+            detections.items,
+            detections.positions,
+            self.estimator.history,
+            self.estimator.advance(),
+            float(period),
+            positions,
+            obstacle_radii,
+            self.body_radius,
+            options.route_distance,
+            cap,
+            options.gamma,
+            options.margin,
+        )
         if len(near) == 0:
             return velocity, None
         normals, bounds, gaps, velocities, active = barrier_constraints(
@@ -452,14 +463,15 @@ def neighbour_brake(
     high = np.full(count, np.inf) if limits is None else limits[1].copy()
     if len(neighbours) == 0:
         return low, high
-    me = neighbours.observers
-    offsets = positions[me] - neighbours.positions
-    distances = np.maximum(np.hypot(offsets[:, 0], offsets[:, 1]), _EPS)
-    gaps = distances - 2.0 * body_radius - margin
-    facing = np.stack([np.cos(headings[me]), np.sin(headings[me])], axis=1)
-    along = np.einsum("ed,ed->e", offsets / distances[:, None], facing)
-    ahead = along < -1e-3  # heading toward the neighbour
-    bound = np.maximum(gamma * gaps[ahead], 0.0) / -along[ahead]
-    braked = high.copy()
-    np.minimum.at(braked, me[ahead], bound)
-    return low, np.maximum(braked, np.minimum(low, high))
+    return low, brake_bounds(
+        positions,
+        np.cos(headings),
+        np.sin(headings),
+        neighbours.observers,
+        neighbours.positions,
+        body_radius,
+        margin,
+        gamma,
+        low,
+        high,
+    )

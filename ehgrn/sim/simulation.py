@@ -22,12 +22,12 @@ from ehgrn.errors import SimulationError
 from ehgrn.geometry import pairwise_distances
 from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
 from ehgrn.lower.grn import LowerLayerOptions
-from ehgrn.lower.messages import Detections
 from ehgrn.samples import Sample
 from ehgrn.scene import PROFILES, Scene
 from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build_arena, spawn_poses
 from ehgrn.sim.radio import Radio, latency_rounds
 from ehgrn.sim.sensors import Estimate, Sensors
+from ehgrn.sim.simulation_kernels import closest_approach, physics_checks, robot_contacts
 from ehgrn.sim.targets import TargetMotion
 from ehgrn.upper.genome import Genome, resolve_genome
 from ehgrn.upper.options import UpperLayerOptions
@@ -155,6 +155,9 @@ class Simulation:
             (_path_speed(o.trajectory) for o in scene.obstacles),
             default=0.0,
         )
+        self._obstacle_radii = scene.obstacle_radii  # and the reach of sensing, per step
+        self._target_reach = np.full(len(scene.targets), scene.sensing_range)
+        self._obstacle_reach = scene.sensing_range + self._obstacle_radii
         self._render: tuple[mujoco.MjModel, mujoco.MjData] | None = None
         self._obstacles_at: dict[float, NDArray] = {}  # the last two instants asked for
         self.reset()
@@ -240,7 +243,7 @@ class Simulation:
     def _move_mocap(self, at: float) -> None:
         if self._static_mocap and at > 0:
             return
-        if len(self.arena.target_mocap):
+        if len(self.arena.target_mocap) and not (self.targets.static and at > 0):
             self.data.mocap_pos[self.arena.target_mocap, :2] = self.targets.positions
         if len(self.arena.obstacle_mocap):
             self.data.mocap_pos[self.arena.obstacle_mocap, :2] = self._obstacle_positions(at)
@@ -256,34 +259,27 @@ class Simulation:
     ) -> Sensing:
         """``sense`` on the true poses now and a KD-tree over all robots' positions (the
         control step shares it with the radio)."""
-        scene, now, active = self.scene, self.time, self.active
+        now, active = self.time, self.active
         estimate = self.sensors.own_pose(positions, headings)
         self.estimate = estimate
         targets = self.target_positions()
         obstacles = self._obstacle_positions(now)
-        radii = scene.obstacle_radii
-        reach = np.full(len(targets), scene.sensing_range)
+        radii = self._obstacle_radii
+        seen_targets, seen_obstacles = self.sensors.detect_groups(
+            tree,
+            positions,
+            headings,
+            estimate,
+            [(targets, self._target_reach), (obstacles, self._obstacle_reach)],
+            active,
+        )
         return Sensing(
             time=now,
             positions=estimate.positions,
             headings=estimate.headings,
             active=active.copy(),
-            targets=self.sensors.detect(
-                tree, positions, headings, estimate, targets, reach, active
-            ),
-            obstacles=(
-                self.sensors.detect(
-                    tree,
-                    positions,
-                    headings,
-                    estimate,
-                    obstacles,
-                    scene.sensing_range + radii,
-                    active,
-                )
-                if len(obstacles)
-                else Detections.none(0)
-            ),
+            targets=seen_targets,
+            obstacles=seen_obstacles,
             obstacle_radii=radii,
             neighbours=self.sensors.neighbours(tree, positions, headings, estimate, active),
             inbox=self.radio.receive(round_index),
@@ -339,14 +335,16 @@ class Simulation:
         gap closes at most at the obstacle's top speed plus twice the faster of the robots'
         cap and their present speed (a shoved robot), with 2 cm to spare."""
         positions, _ = self.poses()
-        gaps = (
-            pairwise_distances(positions, self._obstacle_positions(self.time))
-            - self.scene.obstacle_radii[None]
-            - BODY_RADIUS
+        gap, fastest = closest_approach(
+            positions,
+            self._obstacle_positions(self.time),
+            self._obstacle_radii,
+            BODY_RADIUS,
+            self.arena.planar_velocities(self.data.qvel),
         )
-        robot_speed = max(self.scene.max_speed, float(self.planar_speeds().max()))
+        robot_speed = max(self.scene.max_speed, fastest)
         reach = self.control_period * (self._obstacle_speed + 2 * robot_speed) + 0.02
-        return bool(gaps.min() <= reach)
+        return bool(gap <= reach)
 
     def _observe_obstacle_contacts(self) -> None:
         contacts = self.data.contact[: self.data.ncon]
@@ -369,9 +367,19 @@ class Simulation:
         may shove it), or two robots inside each other (a contact deeper than
         ``PENETRATION_LIMIT`` x the body radius).
         """
-        bad = int(self._warning_counts[_INSTABILITY_INDICES].sum())
         problem = None
-        if bad or not np.all(np.isfinite(self.data.qpos)):
+        contacts = self.data.contact  # the ncon contacts of the last step
+        bad, speed, *robots, depth = physics_checks(
+            self._warning_counts,
+            _INSTABILITY_INDICES,
+            self.data.qpos,
+            self.arena.planar_velocities(self.data.qvel),
+            contacts.geom1,
+            contacts.geom2,
+            contacts.dist,
+            self._shell_to_robot,
+        )
+        if bad:
             problem = "NaN or MuJoCo instability warning"
         else:
             if not hasattr(self, "_speed_limit"):
@@ -379,10 +387,8 @@ class Simulation:
                     [_path_speed(o.trajectory) for o in self.scene.obstacles], default=0.0
                 )
                 self._speed_limit = SPEED_LIMIT_FACTOR * max(self.scene.max_speed, fastest)
-            speed = float(self.planar_speeds().max(initial=0.0))
             self._fastest = speed  # both kept for _observe_window, after the same step
-            self._robot_contacts_now = self._robot_contacts()
-            depth = float(-self._robot_contacts_now[2].min(initial=0.0))
+            self._robot_contacts_now = tuple(robots)
             if speed > self._speed_limit:
                 problem = f"a robot at {speed:.3g} m/s, past {self._speed_limit:.3g} m/s"
             elif depth > PENETRATION_LIMIT * BODY_RADIUS:
@@ -397,10 +403,10 @@ class Simulation:
         """The robot-robot contacts now: the two robots of each and its distance (m,
         negative: overlap)."""
         contacts = self.data.contact  # the ncon contacts of the last step
-        first = self._shell_to_robot[contacts.geom1]
-        second = self._shell_to_robot[contacts.geom2]
-        robots = (first >= 0) & (second >= 0)
-        return first[robots], second[robots], contacts.dist[robots]
+        first, second, distance, _ = robot_contacts(
+            contacts.geom1, contacts.geom2, contacts.dist, self._shell_to_robot
+        )
+        return first, second, distance
 
     def _observe_window(self) -> None:
         """What a sample instant could miss, kept since the last sample: new robot contacts,
