@@ -3,16 +3,17 @@
 import numpy as np
 import pytest
 
-from ehgrn.lower import messages
 from ehgrn.lower.messages import (
     GatheredFields,
     Inbox,
     NeighbourMemory,
-    first_per_group,
     merge_sightings,
     run_starts,
 )
 from ehgrn.upper.motifs import sigmoid
+
+from .units import message_arrays
+from .units.message_arrays import first_per_group
 
 
 def _lexsort_first(groups, *keys):
@@ -35,7 +36,7 @@ def _random_keys(rng, count):
 
 @pytest.mark.parametrize("sort_below", [0, 10**9])
 def test_first_per_group_picks_the_rows_a_lexsort_puts_first(monkeypatch, sort_below):
-    monkeypatch.setattr(messages, "SORT_BELOW", sort_below)
+    monkeypatch.setattr(message_arrays, "SORT_BELOW", sort_below)
     rng = np.random.default_rng(11)
     for _ in range(400):
         count = int(rng.integers(1, 50))
@@ -47,7 +48,7 @@ def test_first_per_group_picks_the_rows_a_lexsort_puts_first(monkeypatch, sort_b
 
 
 def test_first_per_group_prefers_the_smallest_key_then_the_earliest_row(monkeypatch):
-    monkeypatch.setattr(messages, "SORT_BELOW", 0)
+    monkeypatch.setattr(message_arrays, "SORT_BELOW", 0)
     groups = np.array([3, 1, 3, 1, 3])
     stamps = np.array([2.0, np.nan, 1.0, 5.0, 1.0])
     assert first_per_group(groups, stamps).tolist() == [3, 2]

@@ -1,11 +1,12 @@
-"""``messages.first_per_group`` on 512 rows or more, where it finds the best rows without a
-sort: it must give the rows its docstring defines, those ``np.lexsort`` on (groups, *keys)
-puts first in each group (first key most significant, ascending, NaN last)."""
+"""``first_per_group`` (``message_arrays``: the reference of the message kernels' tests) on 512
+rows or more, where it finds the best rows without a sort: it must give the rows its
+docstring defines, those ``np.lexsort`` on (groups, *keys) puts first in each group (first
+key most significant, ascending, NaN last)."""
 
 import numpy as np
 import pytest
 
-from ehgrn.lower.messages import SORT_BELOW, first_per_group
+from .message_arrays import SORT_BELOW, first_per_group
 
 
 def _by_sorting(groups, *keys):

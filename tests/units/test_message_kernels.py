@@ -9,19 +9,19 @@ import pytest
 from ehgrn.lower.message_kernels import memory_plan, newest_versions, subtree_sums
 from ehgrn.lower.messages import (
     NOBODY,
-    SORT_BELOW,
     Election,
     GatheredFields,
     Inbox,
     KnownSightings,
     NeighbourMemory,
-    first_per_group,
     merge_sightings,
     rows_of,
     run_starts,
     subtree_counts,
 )
 from ehgrn.sim.radio import _stack
+
+from .message_arrays import SORT_BELOW, first_per_group
 
 # The array code the kernels replaced --------------------------------------------------------
 

@@ -7,15 +7,15 @@ import numpy as np
 
 from ehgrn.lower.messages import (
     NOBODY,
-    SORT_BELOW,
     Election,
     GatheredFields,
     Inbox,
     NeighbourMemory,
-    first_per_group,
     merge_sightings,
     subtree_counts,
 )
+
+from .message_arrays import SORT_BELOW, first_per_group
 
 
 def test_gathered_fields_name_the_outbox_fields_and_read_them_per_edge():
