@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from ehgrn.lower.messages import run_starts
+from ehgrn.lower import claims_kernels as kernels
 
 UNCLAIMED = -1
 
@@ -158,20 +158,18 @@ class _Nearby:
         self.book, self.mine, self.groups = book, mine, groups
         self.table: tuple[NDArray, NDArray[np.int64]] | None = None
         if book.padded is not None and len(mine):
-            offsets = mine[:, None, :] - book.padded[groups]  # (R, width, 2), -inf past the end
-            distance = np.sqrt(offsets[..., 0] ** 2 + offsets[..., 1] ** 2)
-            order = np.argsort(distance, axis=1, kind="stable")
-            self.table = distance[np.arange(len(mine))[:, None], order], order
+            self.table = kernels.nearest_table(mine, book.padded, groups)
 
-    def nearest(
+    def columns(
         self, rows: NDArray[np.int64], k: NDArray[np.int64]
-    ) -> tuple[NDArray, NDArray[np.int64], NDArray[np.bool_]]:
-        """``SlotBook.nearest`` for the robots ``rows``."""
+    ) -> tuple[NDArray, NDArray[np.int64], NDArray[np.int64]]:
+        """The nearest-first distances (m) and slots of the robots ``rows``, at least their
+        ``k`` nearest: tables whose row ``at[i]`` is robot ``rows[i]``'s (the whole table
+        of a small book, else a tree query of ``max(k)`` columns)."""
         if self.table is None:
-            return self.book.nearest(self.mine[rows], self.groups[rows], k)
-        width = int(k.max(initial=1))
-        distance, slot = self.table[0][rows, :width], self.table[1][rows, :width]
-        return distance, slot, np.arange(width) < k[:, None]
+            distance, slot, _ = self.book.nearest(self.mine[rows], self.groups[rows], k)
+            return distance, slot, np.arange(len(rows))
+        return self.table[0], self.table[1], rows
 
 
 @dataclass(frozen=True)
@@ -224,7 +222,8 @@ def claim_round(
     nearest = np.full(len(robots), UNCLAIMED, dtype=np.int64)
     lost = _where(claims < 0)
     if len(lost):
-        nearest[lost] = nearby.nearest(lost, np.ones(len(lost), dtype=np.int64))[1][:, 0]
+        _, slot, at = nearby.columns(lost, np.ones(len(lost), dtype=np.int64))
+        nearest[lost] = slot[at, 0]
     return ClaimRound(claims, proposals, vacancies, hops, nearest)
 
 
@@ -370,84 +369,49 @@ class _Hearing:
         groups: NDArray[np.int64],
         book: SlotBook,
     ) -> _Hearing:
-        receiving = rows[heard.receivers]
-        listening = receiving >= 0
-        claimed = _where(listening & _finite(heard.points))
-        told = np.zeros(0, dtype=np.int64)
-        points = heard.points[claimed]
-        if heard.vacancies is not None:  # claims and vacancies matched in one query
-            told = _where(listening & _finite(heard.vacancies))
-            points = np.concatenate([points, heard.vacancies[told]])
-        edges = np.concatenate([claimed, told])
-        # a sender's claim (and vacancy) reaches all its neighbours: one source per message
-        sources = heard.senders[edges]
-        sources[len(claimed) :] += len(rows)
-        same, slot = _match_once_per_source(
-            book, points, groups[receiving[edges]], sources, 2 * len(rows)
+        vacancies = _NO_POINTS if heard.vacancies is None else heard.vacancies
+        edges, claimed, first, direct, points, point_groups = kernels.heard_points(
+            heard.receivers, heard.senders, heard.points, vacancies, rows, groups
         )
-        split = int(np.count_nonzero(same[: len(claimed)]))
-        edges = edges[same]
-        on, vouched = edges[:split], edges[split:]
-        return cls(
-            _SlotClaims(
-                receiving[on],
-                heard.receivers[on],
-                heard.senders[on],
-                slot[:split],
-                heard.distances[on],
-                heard.positions[on],
-                heard.proposals[on],
-            ),
-            vouched,
-            receiving[vouched],
-            slot[split:],
+        matched = _match(book, points, point_groups)
+        *on, vouched_edges, vouched_rows, vouched_slots = kernels.heard_slots(
+            edges,
+            claimed,
+            first,
+            direct,
+            matched,
+            rows,
+            heard.receivers,
+            heard.senders,
+            heard.distances,
+            heard.positions,
+            heard.proposals,
         )
+        return cls(_SlotClaims(*on), vouched_edges, vouched_rows, vouched_slots)
 
 
-def _match_once_per_source(
-    book: SlotBook,
-    points: NDArray,
-    groups: NDArray[np.int64],
-    sources: NDArray[np.int64],
-    count: int,
-) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
-    """``book.match(points, groups)`` where most points repeat their source's (``sources``
-    below ``count``): one point per source is matched, then only the points that differ
-    from their source's in position or pattern (the same answers: a match depends on the
-    point and the pattern alone)."""
-    picked = np.full(count, -1, dtype=np.int64)
-    picked[sources] = np.arange(len(sources))  # any one of each source's points
-    first = picked[sources]
-    repeat = (groups[first] == groups) & _same_rows(points[first], points)
-    repeat[first] = False  # the picked points themselves are matched directly
-    direct = _where(~repeat)
-    found, slot = book.match(points[direct], groups[direct])
-    slots = np.full(len(points), -1, dtype=np.int64)
-    slots[direct[found]] = slot
-    slots[repeat] = slots[first[repeat]]
-    same = slots >= 0
-    return same, slots[same]
+_NO_POINTS = np.zeros((0, 2))
 
 
-def _same_rows(one: NDArray, other: NDArray) -> NDArray[np.bool_]:
-    """Rows of two (n, 2) arrays that are equal in both coordinates."""
-    return (one[:, 0] == other[:, 0]) & (one[:, 1] == other[:, 1])
-
-
-def _length(offsets: NDArray) -> NDArray:
-    """Each row's Euclidean length (m): what ``np.linalg.norm(offsets, axis=1)`` computes,
-    without its checks (this runs a few times every round)."""
-    return np.sqrt(np.add.reduce(offsets * offsets, axis=1))
+def _match(book: SlotBook, points: NDArray, groups: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The slot of its pattern each of ``points`` lies within the tolerance of (-1: none),
+    as ``book.match`` finds it: by a scan of a small book's patterns, by the KD-tree for a
+    large book and for a point as near two slots."""
+    if book.padded is not None:
+        matched = kernels.match_padded(book.padded, book.sizes, book.tolerances, points, groups)
+        tied = _where(matched == kernels.TIED)
+    else:
+        matched, tied = np.full(len(points), -1, dtype=np.int64), np.arange(len(points))
+    if len(tied):
+        found, slot = book.match(points[tied], groups[tied])
+        matched[tied] = -1
+        matched[tied[found]] = slot
+    return matched
 
 
 def _where(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
     """``np.flatnonzero`` of a 1-D mask."""
     return mask.nonzero()[0]
-
-
-def _finite(points: NDArray) -> NDArray[np.bool_]:
-    """Rows of ``points`` (n, 2) with both coordinates finite."""
-    return np.isfinite(points[:, 0]) & np.isfinite(points[:, 1])
 
 
 def _claims(
@@ -465,95 +429,81 @@ def _claims(
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """The claim round of ``claim_slots``, for the holders of every pattern of a book."""
     book, mine, groups = nearby.book, nearby.mine, nearby.groups
-    width = book.width
-    # keys come in row order (the heard edges are sorted by receiver): a merge sort of such
-    # runs is several times faster than the default sort, and sorts to the same keys
-    vouched = np.sort(hearing.vouched_rows * width + hearing.vouched_slots, kind="stable")
     on = hearing.on
-    here = positions[on.receivers]  # each edge's receiver, and the slot it heard claimed
-    their_points = book.point(groups[on.rows], on.slots)
-    to_theirs = here - their_points
-    blocked, claimed = (np.sort(keys, kind="stable") for keys in _blocked(on, to_theirs, width))
-    held = (current >= 0) & (current < book.sizes[groups])
-    held_slot = np.where(held, current, 0)
-    held_keys = np.arange(len(robots)) * width + held_slot
-    keep = held & ~_contains(blocked, held_keys, ordered=True)
-    # a claim beyond what the robot can check holds only while a neighbour vouches for it
-    far = _length(mine - book.point(groups, held_slot)) > verify
-    keep &= ~far | _contains(vouched, held_keys, ordered=True)
-    claims = np.where(keep, held_slot, UNCLAIMED).astype(np.int64)
+    claims, keep, held, held_keys, blocked, claimed, vouched = kernels.settle_claims(
+        positions,
+        robots,
+        groups,
+        current,
+        book.slots,
+        book.starts,
+        book.sizes,
+        book.width,
+        on.rows,
+        on.receivers,
+        on.senders,
+        on.slots,
+        on.distances,
+        hearing.vouched_rows,
+        hearing.vouched_slots,
+        verify,
+    )
     moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
     if moving.any():
         known = _Known(claimed, blocked, vouched, verify)
         claims[moving] = _next_claims(nearby, _where(moving), known, candidates)
-        ahead = _searchers_ahead(claims, moving, _rows(len(positions), robots), nearby, on, heard)
+        ahead = kernels.searchers_ahead(
+            claims,
+            moving,
+            _rows(len(positions), robots),
+            mine,
+            groups,
+            book.slots,
+            book.starts,
+            book.width,
+            on.rows,
+            on.slots,
+            on.distances,
+            on.positions,
+            heard.receivers,
+            heard.points,
+            heard.positions,
+        )
         _spread_rivals(claims, moving & held, held_keys, nearby, known, 4 * candidates, ahead)
     if steady is not None:
         keep = keep & steady
-    # two neighbours claim it: never swap into it (sorted, as the claims are)
-    contested = claimed[1:][claimed[1:] == claimed[:-1]]
-    return _swap(
-        (here, their_points, to_theirs),
-        groups,
+    return kernels.swap(
         claims,
         keep,
         previous,
-        book,
-        on,
+        groups,
+        book.slots,
+        book.starts,
+        book.sizes,
+        book.width,
+        positions,
+        claimed,
+        on.rows,
+        on.receivers,
+        on.senders,
+        on.slots,
+        on.positions,
+        on.proposals,
         swap_gain,
-        contested,
     )
 
 
 @dataclass(frozen=True)
 class _Known:
     """What a claim round knows, as sorted keys (row * width + slot): slots a heard
-    neighbour claims, claims from nearer, vacancies vouched for; and ``verify`` (m)."""
+    neighbour claims, claims from nearer, vacancies vouched for; and ``verify`` (m). A slot
+    is free if nobody heard claims it and it is within ``verify`` or vouched for;
+    disputable if a heard neighbour claims it and none from nearer."""
 
     claimed: NDArray[np.int64]
     blocked: NDArray[np.int64]
     vouched: NDArray[np.int64]
     verify: float
-
-    def free(self, keys: NDArray[np.int64], distance: NDArray) -> NDArray[np.bool_]:
-        """Nobody heard claims it, and it is near enough to know or vouched for."""
-        known = (distance <= self.verify) | _contains(self.vouched, keys, ordered=True)
-        return known & ~_contains(self.claimed, keys, ordered=True)
-
-    def disputable(self, keys: NDArray[np.int64], distance: NDArray) -> NDArray[np.bool_]:
-        """A heard neighbour claims it, and none from nearer."""
-        claimed = _contains(self.claimed, keys, ordered=True)
-        return claimed & ~_contains(self.blocked, keys, ordered=True)
-
-
-def _searchers_ahead(
-    claims: NDArray[np.int64],
-    moving: NDArray[np.bool_],
-    rows: NDArray[np.int64],
-    nearby: _Nearby,
-    on: _SlotClaims,
-    heard: NeighbourClaims,
-) -> NDArray[np.int64]:
-    """For each robot of the round that just chose a slot: how many heard neighbours that
-    look for one too (unclaimed, or claiming a slot a heard robot claims from nearer) are
-    nearer to it: they would take it first. ``rows``: each robot's row in the round."""
-    book, mine, groups = nearby.book, nearby.mine, nearby.groups
-    ahead = np.zeros(len(claims), dtype=np.int64)
-    # per (receiver, slot) heard claimed: the nearest claimer keeps it, the others lose it
-    _, edge_group = np.unique(on.rows * book.width + on.slots, return_inverse=True)
-    nearest = np.full(int(edge_group.max(initial=-1)) + 1, np.inf)
-    np.minimum.at(nearest, edge_group, on.distances)
-    losing = on.distances > nearest[edge_group]
-    receiving = rows[heard.receivers]
-    unclaimed = (receiving >= 0) & ~_finite(heard.points)
-    row = np.concatenate([on.rows[losing], receiving[unclaimed]])
-    positions = np.concatenate([on.positions[losing], heard.positions[unclaimed]])
-    chose = moving[row] & (claims[row] >= 0)
-    row, positions = row[chose], positions[chose]
-    target = book.point(groups[row], claims[row])
-    nearer = _length(positions - target) < _length(mine[row] - target)
-    np.add.at(ahead, row[nearer], 1)
-    return ahead
 
 
 def _spread_rivals(
@@ -573,22 +523,25 @@ def _spread_rivals(
     and so on: under a latency of two control periods 45 of 97 robots were seen claiming
     one slot (family-2026-085, docs/model.md, "Herds"). With one rival and nobody ahead
     this is the nearest free slot, as before. Changes ``claims`` in place."""
-    rivals = np.zeros(len(claims), dtype=np.int64)
-    rows = _where(lost)
-    at = np.searchsorted(known.blocked, held_keys[rows], side="left")
-    rivals[rows] = np.searchsorted(known.blocked, held_keys[rows], side="right") - at
-    rivals = np.maximum(rivals, np.where(claims >= 0, ahead + 1, 0))
-    herd = _where(rivals > 1)
+    herd, rivals = kernels.herd_rivals(lost, held_keys, known.blocked, claims, ahead)
     if len(herd) == 0:
         return
-    k = np.minimum(nearby.book.sizes[nearby.groups[herd]], candidates)
-    distance, slot, valid = nearby.nearest(herd, k)
-    free = valid & known.free(herd[:, None] * nearby.book.width + slot, distance)
-    seen = np.cumsum(free, axis=1)
-    wanted = np.minimum(rivals[herd], seen[:, -1])  # the r-th free, else the farthest found
-    pick = np.argmax(seen >= wanted[:, None], axis=1)
-    found = wanted > 0
-    claims[herd[found]] = slot[found, pick[found]]
+    book = nearby.book
+    k = np.minimum(book.sizes[nearby.groups[herd]], candidates)
+    distance, slot, at = nearby.columns(herd, k)
+    kernels.pick_rivals(
+        claims,
+        herd,
+        rivals,
+        distance,
+        slot,
+        at,
+        k,
+        book.width,
+        known.verify,
+        known.vouched,
+        known.claimed,
+    )
 
 
 def _next_claims(
@@ -597,54 +550,74 @@ def _next_claims(
     """For the robots ``rows`` (of ``nearby``): the nearest free slot (searching the
     ``candidates`` then 4x as many nearest, then any vacancy vouched for), else the nearest
     to dispute, else ``UNCLAIMED``."""
-    book, mine, held = nearby.book, nearby.mine, nearby.groups[rows]
-    k = np.minimum(book.sizes[held], candidates)
-    best, distance = _nearest_allowed(nearby, rows, k, known.free)
-    owner, slot = np.divmod(known.vouched, book.width)
-    local = _rows(len(mine), rows)
-    usable = (local[owner] >= 0) & ~_contains(known.claimed, known.vouched, ordered=True)
-    if usable.any():
-        owner, slot = local[owner[usable]], slot[usable]
-        gap = _length(mine[rows[owner]] - book.point(held[owner], slot))
-        order = np.lexsort((gap, owner))
-        first = order[run_starts(owner[order])]
-        nearer = gap[first] < distance[owner[first]]
-        best[owner[first][nearer]] = slot[first][nearer]
+    book = nearby.book
+    k = np.minimum(book.sizes[nearby.groups[rows]], candidates)
+    best, distance = _nearest_allowed(nearby, rows, k, known, free=True)
+    kernels.vouched_nearer(
+        best,
+        distance,
+        rows,
+        nearby.mine,
+        nearby.groups,
+        book.slots,
+        book.starts,
+        book.width,
+        known.vouched,
+        known.claimed,
+    )
     taken = best < 0  # nothing free it knows of: dispute one claimed from farther
     if taken.any():
-        best[taken], _ = _nearest_allowed(nearby, rows[taken], k[taken], known.disputable)
+        best[taken], _ = _nearest_allowed(nearby, rows[taken], k[taken], known, free=False)
     return best
 
 
 def _nearest_allowed(
-    nearby: _Nearby, rows: NDArray[np.int64], k: NDArray[np.int64], allowed
+    nearby: _Nearby, rows: NDArray[np.int64], k: NDArray[np.int64], known: _Known, free: bool
 ) -> tuple[NDArray[np.int64], NDArray]:
-    """Each robot of ``rows``' nearest slot (of its pattern) that ``allowed(keys,
-    distances)`` admits among its ``k`` nearest, then its ``4 k`` nearest (a bounded search:
-    O(k) per robot); -1 and inf where none is."""
-    wider = np.minimum(nearby.book.sizes[nearby.groups[rows]], 4 * k)
+    """Each robot of ``rows``' nearest slot (of its pattern) that is free (``free``), else
+    disputable (``_Known``), among its ``k`` nearest, then its ``4 k`` nearest (a bounded
+    search: O(k) per robot); -1 and inf where none is."""
     if nearby.table is not None:
-        # one pass over the table's first ``wider`` columns, nearest first, finds what the
-        # two passes find: the first allowed slot lies among the first ``k`` if any does
-        return _first_allowed(nearby, rows, wider, allowed)
-    best, distance = _first_allowed(nearby, rows, k, allowed)
+        # one pass over the table's first 4 k columns, nearest first, finds what the two
+        # passes find: the first allowed slot lies among the first ``k`` if any does
+        return _first_allowed(nearby, rows, k, 4, known, free)
+    best, distance = _first_allowed(nearby, rows, k, 1, known, free)
+    wider = np.minimum(nearby.book.sizes[nearby.groups[rows]], 4 * k)
     crowded = (best < 0) & (wider > k)
     if crowded.any():
         best[crowded], distance[crowded] = _first_allowed(
-            nearby, rows[crowded], wider[crowded], allowed
+            nearby, rows[crowded], wider[crowded], 1, known, free
         )
     return best, distance
 
 
 def _first_allowed(
-    nearby: _Nearby, rows: NDArray[np.int64], k: NDArray[np.int64], allowed
+    nearby: _Nearby,
+    rows: NDArray[np.int64],
+    k: NDArray[np.int64],
+    factor: int,
+    known: _Known,
+    free: bool,
 ) -> tuple[NDArray[np.int64], NDArray]:
-    distance, slot, valid = nearby.nearest(rows, k)
-    ok = allowed(rows[:, None] * nearby.book.width + slot, distance) & valid
-    first = np.argmax(ok, axis=1)
-    at = np.arange(len(rows))
-    found = ok[at, first]
-    return np.where(found, slot[at, first], -1), np.where(found, distance[at, first], np.inf)
+    """The first allowed among each robot's ``factor * k`` nearest (at most its pattern's
+    size)."""
+    distance, slot, at = nearby.columns(rows, k)
+    return kernels.first_allowed(
+        distance,
+        slot,
+        at,
+        rows,
+        k,
+        factor,
+        nearby.book.sizes,
+        nearby.groups,
+        nearby.book.width,
+        known.verify,
+        known.vouched,
+        known.claimed,
+        known.blocked,
+        free,
+    )
 
 
 #: Hops a vacancy travels from the robot that checked it (then it is dropped: a vacancy that
@@ -686,116 +659,32 @@ def _vacancies(
     candidates: int,
 ) -> tuple[NDArray, NDArray[np.int64]]:
     """``vouch_vacancies`` for the holders of every pattern of a book."""
-    book, groups = nearby.book, nearby.groups
-    points = np.full((len(robots), 2), np.nan)
-    hops = np.zeros(len(robots), dtype=np.int64)
-    width, on = book.width, hearing.on
-    own = _where(claims >= 0)
+    book, groups, on = nearby.book, nearby.groups, hearing.on
     # a claim from farther than ``verify`` is a robot on its way, which the vacancy may yet
     # suit better: only claims from robots that can check the slot hide it
-    near = on.distances <= verify
-    claimed = np.sort(
-        np.concatenate([on.rows[near] * width + on.slots[near], own * width + claims[own]]),
-        kind="stable",
-    )
-    known = _Known(claimed, claimed, np.zeros(0, dtype=np.int64), verify)
+    claimed = kernels.vacancy_claims(on.rows, on.slots, on.distances, claims, book.width, verify)
+    known = _Known(claimed, claimed, _NO_KEYS, verify)
     rows = np.arange(len(robots))
     k = np.minimum(book.sizes[groups], candidates)
-    best, _ = _nearest_allowed(nearby, rows, k, known.free)
-    found = best >= 0
-    points[found] = book.point(groups[found], best[found])
-    if heard.vacancy_hops is not None and len(hearing.vouched_edges):
-        edges, owner = hearing.vouched_edges, hearing.vouched_rows
-        relay = heard.vacancy_hops[edges] + 1 < VACANCY_HOPS
-        relay &= ~found[owner]
-        relay &= ~_contains(claimed, owner * width + hearing.vouched_slots, ordered=True)
-        edges, owner, slot = edges[relay], owner[relay], hearing.vouched_slots[relay]
-        if len(owner):
-            gap = _length(positions[robots[owner]] - book.point(groups[owner], slot))
-            order = np.lexsort((gap, owner))
-            first = order[run_starts(owner[order])]
-            points[owner[first]] = book.point(groups[owner[first]], slot[first])
-            hops[owner[first]] = heard.vacancy_hops[edges[first]] + 1
-    return points, hops
-
-
-def _swap(
-    edges: tuple[NDArray, NDArray, NDArray],
-    groups: NDArray[np.int64],
-    claims: NDArray[np.int64],
-    settled: NDArray[np.bool_],
-    previous: NDArray[np.int64],
-    book: SlotBook,
-    heard: _SlotClaims,
-    gain: float,
-    contested: NDArray[np.int64],
-) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Swaps agreed and proposed (``claim_slots``); ``edges``: per heard edge the receiver's
-    position, the claimed slot's and the offset between them (m)."""
-    proposals = np.full(len(claims), UNPROPOSED, dtype=np.int64)
-    row = heard.rows
-    # a pattern of one slot has nothing to swap
-    keep = settled[row] & (book.sizes[groups[row]] >= 2)
-    if not keep.any():
-        return claims, proposals
-    # every edge's gain is computed (cheaper than gathering the settled ones first); only
-    # the settled ones count
-    here, their_slot, to_theirs = edges
-    theirs, others = heard.slots, heard.positions
-    ours = claims[row]
-    our_slot = book.point(groups, np.maximum(claims, 0))[row]
-    before = _square(here - our_slot) + _square(others - their_slot)
-    after = _square(to_theirs) + _square(others - our_slot)
-    profit = before - after
-    worth = keep & (profit > gain) & (theirs != ours)
-    worth &= ~_contains(contested, row * book.width + theirs, ordered=True)
-    if not worth.any():
-        return claims, proposals
-    row, senders, theirs, profit, answers, receivers = (
-        column[worth]
-        for column in (row, heard.senders, theirs, profit, heard.proposals, heard.receivers)
+    best, _ = _nearest_allowed(nearby, rows, k, known, free=True)
+    relayed = heard.vacancy_hops is not None
+    return kernels.relay_vacancies(
+        best,
+        groups,
+        book.slots,
+        book.starts,
+        nearby.mine,
+        book.width,
+        claimed,
+        hearing.vouched_edges if relayed else _NO_KEYS,
+        hearing.vouched_rows,
+        hearing.vouched_slots,
+        heard.vacancy_hops if relayed else _NO_KEYS,
+        VACANCY_HOPS,
     )
-    agreed = (answers == receivers) & (previous[row] == senders)
-    claims = claims.copy()
-    claims[row[agreed]] = theirs[agreed]
-    swapped = np.zeros(len(claims), dtype=bool)
-    swapped[row[agreed]] = True
-    open_offer = ~swapped[row]
-    row, senders, profit = row[open_offer], senders[open_offer], profit[open_offer]
-    order = np.lexsort((senders, -profit, row))
-    first = run_starts(row[order])
-    proposals[row[order[first]]] = senders[order[first]]
-    return claims, proposals
 
 
-def _square(offsets: NDArray) -> NDArray:
-    return np.einsum("ij,ij->i", offsets, offsets)
-
-
-def _blocked(
-    heard: _SlotClaims, to_theirs: NDArray, width: int
-) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Keys (row * width + slot) of the slots a nearer neighbour claims, and of the slots
-    any neighbour claims; ``to_theirs``: each receiver's offset to the slot it heard (m)."""
-    receivers, slot = heard.receivers, heard.slots
-    theirs, senders = heard.distances, heard.senders
-    ours = _length(to_theirs)
-    nearer = (theirs < ours) | ((theirs == ours) & (senders < receivers))
-    keys = heard.rows * width + slot
-    return keys[nearer], keys
-
-
-def _contains(
-    keys: NDArray[np.int64], values: NDArray[np.int64], ordered: bool = False
-) -> NDArray[np.bool_]:
-    """Whether each of ``values`` is one of ``keys`` (``np.isin``, by a binary search;
-    ``ordered``: ``keys`` are sorted already)."""
-    if len(keys) == 0:
-        return np.zeros(np.shape(values), dtype=bool)
-    if not ordered:
-        keys = np.sort(keys)
-    at = np.minimum(np.searchsorted(keys, values), len(keys) - 1)
-    return keys[at] == values
+_NO_KEYS = np.zeros(0, dtype=np.int64)
 
 
 def _spacing(slots: NDArray, tree: cKDTree) -> float:
