@@ -203,6 +203,36 @@ def claim_round(
     round: robot ``robots[r]`` holds pattern ``groups[r]`` of ``book``; each pattern's
     holders see only the claims they heard, as if its round ran alone (the same result),
     but the number of array operations does not grow with the number of patterns."""
+    if book.padded is not None and len(robots):
+        relayed = heard.vacancies is not None and heard.vacancy_hops is not None
+        done, *result = kernels.claim_round_padded(
+            positions,
+            robots,
+            groups,
+            current,
+            book.slots,
+            book.starts,
+            book.sizes,
+            book.tolerances,
+            book.padded,
+            heard.receivers,
+            heard.senders,
+            heard.points,
+            heard.distances,
+            heard.positions,
+            heard.proposals,
+            _NO_POINTS if heard.vacancies is None else heard.vacancies,
+            heard.vacancy_hops if relayed else _NO_KEYS,
+            relayed,
+            previous,
+            _NO_STEADY if steady is None else steady,
+            verify,
+            candidates,
+            swap_gain,
+            VACANCY_HOPS,
+        )
+        if done:  # else a heard point lies as near two slots: the KD-tree decides
+            return ClaimRound(*result)
     claims, proposals, hearing, nearby = _claim_pass(
         positions,
         robots,
@@ -685,6 +715,7 @@ def _vacancies(
 
 
 _NO_KEYS = np.zeros(0, dtype=np.int64)
+_NO_STEADY = np.zeros(0, dtype=bool)
 
 
 def _spacing(slots: NDArray, tree: cKDTree) -> float:

@@ -660,3 +660,228 @@ def relay_vacancies(
             points[row, 0], points[row, 1] = _point(slots, starts, groups[row], vouched_slots[k])
             hops[row] = heard_hops[vouched_edges[k]] + 1
     return points, hops
+
+
+@numba.njit(cache=True)
+def claim_round_padded(
+    positions: np.ndarray,
+    robots: np.ndarray,
+    groups: np.ndarray,
+    current: np.ndarray,
+    slots: np.ndarray,
+    starts: np.ndarray,
+    sizes: np.ndarray,
+    tolerances: np.ndarray,
+    padded: np.ndarray,
+    receivers: np.ndarray,
+    senders: np.ndarray,
+    points: np.ndarray,
+    distances: np.ndarray,
+    heard_positions: np.ndarray,
+    proposals: np.ndarray,
+    vacancies: np.ndarray,
+    vacancy_hops: np.ndarray,
+    relayed: bool,
+    previous: np.ndarray,
+    steady: np.ndarray,
+    verify: float,
+    candidates: int,
+    swap_gain: float,
+    hop_limit: int,
+):
+    """``claims.claim_round`` over a book of padded patterns (``SlotBook.padded``), the
+    kernels above in the order the module calls them, without handing the arrays between
+    them back to Python. Returns False (and empty arrays) if a heard point lies exactly as
+    near two slots of its pattern (the KD-tree's choice then; ``match_padded``), else True
+    and the round's claims, proposals, vacancies, their hops and the unclaimed robots'
+    nearest slots (``claims.ClaimRound``). ``vacancies`` (E, 2) or (0, 2); ``relayed``:
+    whether the heard vacancies carry their hops; ``steady`` (R,) or (0,): none."""
+    width = padded.shape[1]
+    count = len(robots)
+    rows = np.full(len(positions), -1, dtype=np.int64)
+    rows[robots] = np.arange(count)
+    edges, claimed_count, first, direct, where, pattern = heard_points(
+        receivers, senders, points, vacancies, rows, groups
+    )
+    matched = match_padded(padded, sizes, tolerances, where, pattern)
+    none = np.zeros(0, dtype=np.int64)
+    if np.any(matched == TIED):
+        return False, none, none, np.zeros((0, 2)), none, none
+    (
+        on_rows,
+        on_receivers,
+        on_senders,
+        on_slots,
+        on_distances,
+        on_positions,
+        on_proposals,
+        vouched_edges,
+        vouched_rows,
+        vouched_slots,
+    ) = heard_slots(
+        edges,
+        claimed_count,
+        first,
+        direct,
+        matched,
+        rows,
+        receivers,
+        senders,
+        distances,
+        heard_positions,
+        proposals,
+    )
+    mine = np.empty((count, 2))
+    for row in range(count):
+        mine[row, 0], mine[row, 1] = positions[robots[row], 0], positions[robots[row], 1]
+    table_distance, table_slot = nearest_table(mine, padded, groups)
+    claims, keep, held, held_keys, blocked, claimed, vouched = settle_claims(
+        positions,
+        robots,
+        groups,
+        current,
+        slots,
+        starts,
+        sizes,
+        width,
+        on_rows,
+        on_receivers,
+        on_senders,
+        on_slots,
+        on_distances,
+        vouched_rows,
+        vouched_slots,
+        verify,
+    )
+    moving = ~keep
+    if np.any(moving):
+        looking = np.flatnonzero(moving)
+        k = np.minimum(sizes[groups[looking]], candidates)
+        best, gap = first_allowed(
+            table_distance,
+            table_slot,
+            looking,
+            looking,
+            k,
+            4,
+            sizes,
+            groups,
+            width,
+            verify,
+            vouched,
+            claimed,
+            blocked,
+            True,
+        )
+        vouched_nearer(best, gap, looking, mine, groups, slots, starts, width, vouched, claimed)
+        taken = np.flatnonzero(best < 0)
+        if len(taken):
+            disputed, _ = first_allowed(
+                table_distance,
+                table_slot,
+                looking[taken],
+                looking[taken],
+                k[taken],
+                4,
+                sizes,
+                groups,
+                width,
+                verify,
+                vouched,
+                claimed,
+                blocked,
+                False,
+            )
+            best[taken] = disputed
+        claims[looking] = best
+        ahead = searchers_ahead(
+            claims,
+            moving,
+            rows,
+            mine,
+            groups,
+            slots,
+            starts,
+            width,
+            on_rows,
+            on_slots,
+            on_distances,
+            on_positions,
+            receivers,
+            points,
+            heard_positions,
+        )
+        herd, rivals = herd_rivals(moving & held, held_keys, blocked, claims, ahead)
+        if len(herd):
+            k = np.minimum(sizes[groups[herd]], 4 * candidates)
+            pick_rivals(
+                claims,
+                herd,
+                rivals,
+                table_distance,
+                table_slot,
+                herd,
+                k,
+                width,
+                verify,
+                vouched,
+                claimed,
+            )
+    for row in range(len(steady)):
+        keep[row] = keep[row] and steady[row]
+    claims, proposed = swap(
+        claims,
+        keep,
+        previous,
+        groups,
+        slots,
+        starts,
+        sizes,
+        width,
+        positions,
+        claimed,
+        on_rows,
+        on_receivers,
+        on_senders,
+        on_slots,
+        on_positions,
+        on_proposals,
+        swap_gain,
+    )
+    hidden = vacancy_claims(on_rows, on_slots, on_distances, claims, width, verify)
+    everyone = np.arange(count)
+    free, _ = first_allowed(
+        table_distance,
+        table_slot,
+        everyone,
+        everyone,
+        np.minimum(sizes[groups], candidates),
+        4,
+        sizes,
+        groups,
+        width,
+        verify,
+        none,
+        hidden,
+        hidden,
+        True,
+    )
+    found, hops = relay_vacancies(
+        free,
+        groups,
+        slots,
+        starts,
+        mine,
+        width,
+        hidden,
+        vouched_edges if relayed else none,
+        vouched_rows,
+        vouched_slots,
+        vacancy_hops,
+        hop_limit,
+    )
+    nearest = np.full(count, -1, dtype=np.int64)
+    for row in range(count):
+        if claims[row] < 0:
+            nearest[row] = table_slot[row, 0]
+    return True, claims, proposed, found, hops, nearest
