@@ -477,6 +477,7 @@ def _claims(
         hearing.vouched_rows,
         hearing.vouched_slots,
         verify,
+        False,
     )
     moving = ~keep  # only a robot whose claim is disputed (or that has none) looks again
     if moving.any():
@@ -520,6 +521,7 @@ def _claims(
         on.positions,
         on.proposals,
         swap_gain,
+        False,
     )
 
 
@@ -553,7 +555,7 @@ def _spread_rivals(
     and so on: under a latency of two control periods 45 of 97 robots were seen claiming
     one slot (family-2026-085, docs/model.md, "Herds"). With one rival and nobody ahead
     this is the nearest free slot, as before. Changes ``claims`` in place."""
-    herd, rivals = kernels.herd_rivals(lost, held_keys, known.blocked, claims, ahead)
+    herd, rivals = kernels.herd_rivals(lost, held_keys, known.blocked, claims, ahead, False)
     if len(herd) == 0:
         return
     book = nearby.book
@@ -571,6 +573,7 @@ def _spread_rivals(
         known.verify,
         known.vouched,
         known.claimed,
+        False,
     )
 
 
@@ -594,6 +597,7 @@ def _next_claims(
         book.width,
         known.vouched,
         known.claimed,
+        False,
     )
     taken = best < 0  # nothing free it knows of: dispute one claimed from farther
     if taken.any():
@@ -647,6 +651,7 @@ def _first_allowed(
         known.claimed,
         known.blocked,
         free,
+        False,
     )
 
 
@@ -692,7 +697,9 @@ def _vacancies(
     book, groups, on = nearby.book, nearby.groups, hearing.on
     # a claim from farther than ``verify`` is a robot on its way, which the vacancy may yet
     # suit better: only claims from robots that can check the slot hide it
-    claimed = kernels.vacancy_claims(on.rows, on.slots, on.distances, claims, book.width, verify)
+    claimed = kernels.vacancy_claims(
+        on.rows, on.slots, on.distances, claims, book.width, verify, False
+    )
     known = _Known(claimed, claimed, _NO_KEYS, verify)
     rows = np.arange(len(robots))
     k = np.minimum(book.sizes[groups], candidates)
@@ -711,6 +718,7 @@ def _vacancies(
         hearing.vouched_slots,
         heard.vacancy_hops if relayed else _NO_KEYS,
         VACANCY_HOPS,
+        False,
     )
 
 

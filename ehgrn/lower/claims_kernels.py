@@ -2,8 +2,9 @@
 array operations of one round into a loop over the heard edges or the round's robots, with
 the same IEEE operations in the same order (distances are the root of dx^2 + dy^2, as the
 KD-tree and ``claims._length`` compute them). A claim's key is row * width + slot
-(``claims.SlotBook``); key sets are sorted arrays searched by bisection. Nothing here grows
-faster than the heard edges or the robots times the columns searched."""
+(``claims.SlotBook``); a set of keys is a sorted array searched by bisection, or for a small
+book (``claim_round_padded``) each key's count, indexed by key. Nothing here grows faster
+than the heard edges or the robots times the columns searched or a small book's width."""
 
 from __future__ import annotations
 
@@ -14,10 +15,53 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def _has(keys: np.ndarray, value: int) -> bool:
-    """Whether ``value`` is one of the sorted ``keys``."""
-    at = np.searchsorted(keys, value)
+def _bisect(keys: np.ndarray, value: int, after: bool) -> int:
+    """Where ``value`` goes in the sorted ``keys``: before its equals, or ``after`` them."""
+    low, high = 0, len(keys)
+    while low < high:
+        middle = (low + high) >> 1
+        if keys[middle] < value or (after and keys[middle] == value):
+            low = middle + 1
+        else:
+            high = middle
+    return low
+
+
+@numba.njit(cache=True)
+def _count(keys: np.ndarray, value: int, dense: bool) -> int:
+    """How often ``value`` is in a key set: ``keys`` sorted, or if ``dense`` each key's
+    count (indexed by key: a small book's rows * width keys)."""
+    if dense:
+        return keys[value]
+    return _bisect(keys, value, True) - _bisect(keys, value, False)
+
+
+@numba.njit(cache=True)
+def _has(keys: np.ndarray, value: int, dense: bool) -> bool:
+    """Whether ``value`` is in a key set (``_count``)."""
+    if dense:
+        return keys[value] > 0
+    at = _bisect(keys, value, False)
     return at < len(keys) and keys[at] == value
+
+
+@numba.njit(cache=True)
+def _key_set(keys: np.ndarray, size: int, dense: bool) -> np.ndarray:
+    """``keys`` as a key set: sorted, or if ``dense`` counted (``size`` keys)."""
+    if not dense:
+        return np.sort(keys)
+    counts = np.zeros(size, dtype=np.int64)
+    for key in keys:
+        counts[key] += 1
+    return counts
+
+
+@numba.njit(cache=True)
+def _ordered(keys: np.ndarray, dense: bool) -> np.ndarray:
+    """A key set's keys in ascending order."""
+    if not dense:
+        return keys
+    return np.repeat(np.arange(len(keys)), keys)
 
 
 @numba.njit(cache=True)
@@ -251,13 +295,16 @@ def settle_claims(
     vouched_rows: np.ndarray,
     vouched_slots: np.ndarray,
     verify: float,
+    dense: bool,
 ):
     """Which claims a round keeps (``claims._claims``): a robot keeps the slot it holds
     unless a heard neighbour claims it from nearer (ties: the smaller id), or it lies
     beyond ``verify`` (m) and nobody vouches for it. Returns the kept claims (-1: looks
     again), which are kept, which robots held a slot of their pattern, their held keys,
-    and the sorted keys of the slots claimed from nearer, claimed at all, and vouched for."""
-    vouched = np.sort(vouched_rows * width + vouched_slots)
+    and the key sets (``_key_set``) of the slots claimed from nearer, claimed at all, and
+    vouched for."""
+    size = len(robots) * width
+    vouched = _key_set(vouched_rows * width + vouched_slots, size, dense)
     count = len(on_rows)
     keys = np.empty(count, dtype=np.int64)
     nearer = np.empty(count, dtype=np.int64)
@@ -271,8 +318,8 @@ def settle_claims(
         if theirs < ours or (theirs == ours and on_senders[edge] < receiver):
             nearer[closer] = keys[edge]
             closer += 1
-    blocked = np.sort(nearer[:closer])
-    claimed = np.sort(keys)
+    blocked = _key_set(nearer[:closer], size, dense)
+    claimed = _key_set(keys, size, dense)
     robot_count = len(robots)
     claims = np.full(robot_count, -1, dtype=np.int64)
     keep = np.zeros(robot_count, dtype=np.bool_)
@@ -284,12 +331,12 @@ def settle_claims(
         if not held[row]:
             slot = 0
         held_keys[row] = row * width + slot
-        keep[row] = held[row] and not _has(blocked, held_keys[row])
+        keep[row] = held[row] and not _has(blocked, held_keys[row], dense)
         if keep[row]:
             x, y = _point(slots, starts, pattern, slot)
             robot = robots[row]
             far = _distance(positions[robot, 0], positions[robot, 1], x, y) > verify
-            keep[row] = not far or _has(vouched, held_keys[row])
+            keep[row] = not far or _has(vouched, held_keys[row], dense)
         if keep[row]:
             claims[row] = slot
     return claims, keep, held, held_keys, blocked, claimed, vouched
@@ -304,12 +351,13 @@ def _allowed(
     claimed: np.ndarray,
     blocked: np.ndarray,
     free: bool,
+    dense: bool,
 ) -> bool:
     """``free``: nobody heard claims the slot, and it is within ``verify`` (m) or vouched
     for; else disputable: a heard neighbour claims it, and none from nearer."""
     if free:
-        return (distance <= verify or _has(vouched, key)) and not _has(claimed, key)
-    return _has(claimed, key) and not _has(blocked, key)
+        return (distance <= verify or _has(vouched, key, dense)) and not _has(claimed, key, dense)
+    return _has(claimed, key, dense) and not _has(blocked, key, dense)
 
 
 @numba.njit(cache=True)
@@ -328,6 +376,7 @@ def first_allowed(
     claimed: np.ndarray,
     blocked: np.ndarray,
     free: bool,
+    dense: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Each robot ``rows[i]``'s nearest allowed slot (``_allowed``) among the first
     min(its pattern's size, ``factor`` * ``k[i]``) columns of row ``at[i]`` of the
@@ -342,7 +391,7 @@ def first_allowed(
             candidate = slot[at[i], column]
             near = distance[at[i], column]
             key = row * width + candidate
-            if _allowed(key, near, verify, vouched, claimed, blocked, free):
+            if _allowed(key, near, verify, vouched, claimed, blocked, free, dense):
                 best[i], gap[i] = candidate, near
                 break
     return best, gap
@@ -360,6 +409,7 @@ def vouched_nearer(
     width: int,
     vouched: np.ndarray,
     claimed: np.ndarray,
+    dense: bool,
 ) -> None:
     """Each robot ``rows[i]`` takes the nearest vacancy vouched to it that no heard
     neighbour claims, where nearer than its ``best`` free slot (``gap[i]`` m away; the
@@ -368,10 +418,10 @@ def vouched_nearer(
     local[rows] = np.arange(len(rows))
     nearest = np.full(len(rows), np.inf)
     chosen = np.full(len(rows), -1, dtype=np.int64)
-    for key in vouched:
+    for key in _ordered(vouched, dense):
         owner, slot = key // width, key % width
         i = local[owner]
-        if i < 0 or _has(claimed, key):
+        if i < 0 or _has(claimed, key, dense):
             continue
         x, y = _point(slots, starts, groups[owner], slot)
         distance = _distance(mine[owner, 0], mine[owner, 1], x, y)
@@ -464,6 +514,7 @@ def herd_rivals(
     blocked: np.ndarray,
     claims: np.ndarray,
     ahead: np.ndarray,
+    dense: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The robots with more than one rival (``claims._spread_rivals``), and their rivals:
     the heard claims from nearer on the slot a ``lost`` robot held, or one more than the
@@ -474,8 +525,7 @@ def herd_rivals(
     for row in range(len(claims)):
         rival = 0
         if lost[row]:
-            key = held_keys[row]
-            rival = np.searchsorted(blocked, key, side="right") - np.searchsorted(blocked, key)
+            rival = _count(blocked, held_keys[row], dense)
         if claims[row] >= 0:
             rival = max(rival, ahead[row] + 1)
         if rival > 1:
@@ -497,6 +547,7 @@ def pick_rivals(
     verify: float,
     vouched: np.ndarray,
     claimed: np.ndarray,
+    dense: bool,
 ) -> None:
     """Each robot ``herd[i]`` takes its ``rivals[i]``-th free slot among the first ``k[i]``
     columns of row ``at[i]`` of the nearest-first tables, else the farthest free one found
@@ -507,14 +558,18 @@ def pick_rivals(
         free = 0
         for column in range(limit):
             key = row * width + slot[at[i], column]
-            free += _allowed(key, distance[at[i], column], verify, vouched, claimed, claimed, True)
+            free += _allowed(
+                key, distance[at[i], column], verify, vouched, claimed, claimed, True, dense
+            )
         wanted = min(rivals[i], free)
         if wanted == 0:
             continue
         seen = 0
         for column in range(limit):
             key = row * width + slot[at[i], column]
-            seen += _allowed(key, distance[at[i], column], verify, vouched, claimed, claimed, True)
+            seen += _allowed(
+                key, distance[at[i], column], verify, vouched, claimed, claimed, True, dense
+            )
             if seen >= wanted:
                 claims[row] = slot[at[i], column]
                 break
@@ -545,12 +600,13 @@ def swap(
     on_positions: np.ndarray,
     on_proposals: np.ndarray,
     gain: float,
+    dense: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``claims._swap``: the claims after the swaps agreed (both last messages proposed
     the pair), and whom each ``settled`` robot proposes to swap with (-1: nobody): the
     heard neighbour whose claim it would trade most profitably (the two robots' total
     squared distance falls by more than ``gain`` m^2; ties: the smaller id), never into a
-    slot two neighbours claim (``claimed``, sorted keys)."""
+    slot two neighbours claim (``claimed``, a key set: ``_key_set``)."""
     count = len(on_rows)
     proposals = np.full(len(claims), -1, dtype=np.int64)
     result = claims.copy()
@@ -573,8 +629,7 @@ def swap(
         profit = before - after
         if not (profit > gain and theirs != ours):
             continue
-        key = row * width + theirs
-        if np.searchsorted(claimed, key, side="right") - np.searchsorted(claimed, key) >= 2:
+        if _count(claimed, row * width + theirs, dense) >= 2:
             continue
         worth[edge], profits[edge] = True, profit
         if on_proposals[edge] == receiver and previous[row] == on_senders[edge]:
@@ -601,9 +656,10 @@ def vacancy_claims(
     claims: np.ndarray,
     width: int,
     verify: float,
+    dense: bool,
 ) -> np.ndarray:
-    """Sorted keys of the slots that hide a vacancy: claimed by a heard robot from within
-    ``verify`` (m), or by the robot itself."""
+    """The key set (``_key_set``) of the slots that hide a vacancy: claimed by a heard
+    robot from within ``verify`` (m), or by the robot itself."""
     keys = np.empty(len(on_rows) + len(claims), dtype=np.int64)
     count = 0
     for edge in range(len(on_rows)):
@@ -614,7 +670,7 @@ def vacancy_claims(
         if claims[row] >= 0:
             keys[count] = row * width + claims[row]
             count += 1
-    return np.sort(keys[:count])
+    return _key_set(keys[:count], len(claims) * width, dense)
 
 
 @numba.njit(cache=True)
@@ -631,6 +687,7 @@ def relay_vacancies(
     vouched_slots: np.ndarray,
     heard_hops: np.ndarray,
     hop_limit: int,
+    dense: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``claims._vacancies``' result: each robot's vacancy (m, NaN: none) and its hops:
     its ``best`` free slot (0 hops), else the nearest vacancy vouched to it (edge
@@ -648,7 +705,7 @@ def relay_vacancies(
         owner, slot = vouched_rows[k], vouched_slots[k]
         if heard_hops[vouched_edges[k]] + 1 >= hop_limit or best[owner] >= 0:
             continue
-        if _has(claimed, owner * width + slot):
+        if _has(claimed, owner * width + slot, dense):
             continue
         x, y = _point(slots, starts, groups[owner], slot)
         distance = _distance(mine[owner, 0], mine[owner, 1], x, y)
@@ -752,6 +809,7 @@ def claim_round_padded(
         vouched_rows,
         vouched_slots,
         verify,
+        True,
     )
     moving = ~keep
     if np.any(moving):
@@ -772,8 +830,11 @@ def claim_round_padded(
             claimed,
             blocked,
             True,
+            True,
         )
-        vouched_nearer(best, gap, looking, mine, groups, slots, starts, width, vouched, claimed)
+        vouched_nearer(
+            best, gap, looking, mine, groups, slots, starts, width, vouched, claimed, True
+        )
         taken = np.flatnonzero(best < 0)
         if len(taken):
             disputed, _ = first_allowed(
@@ -791,6 +852,7 @@ def claim_round_padded(
                 claimed,
                 blocked,
                 False,
+                True,
             )
             best[taken] = disputed
         claims[looking] = best
@@ -811,7 +873,7 @@ def claim_round_padded(
             points,
             heard_positions,
         )
-        herd, rivals = herd_rivals(moving & held, held_keys, blocked, claims, ahead)
+        herd, rivals = herd_rivals(moving & held, held_keys, blocked, claims, ahead, True)
         if len(herd):
             k = np.minimum(sizes[groups[herd]], 4 * candidates)
             pick_rivals(
@@ -826,6 +888,7 @@ def claim_round_padded(
                 verify,
                 vouched,
                 claimed,
+                True,
             )
     for row in range(len(steady)):
         keep[row] = keep[row] and steady[row]
@@ -847,8 +910,9 @@ def claim_round_padded(
         on_positions,
         on_proposals,
         swap_gain,
+        True,
     )
-    hidden = vacancy_claims(on_rows, on_slots, on_distances, claims, width, verify)
+    hidden = vacancy_claims(on_rows, on_slots, on_distances, claims, width, verify, True)
     everyone = np.arange(count)
     free, _ = first_allowed(
         table_distance,
@@ -861,9 +925,10 @@ def claim_round_padded(
         groups,
         width,
         verify,
-        none,
+        np.zeros(count * width, dtype=np.int64),
         hidden,
         hidden,
+        True,
         True,
     )
     found, hops = relay_vacancies(
@@ -879,6 +944,7 @@ def claim_round_padded(
         vouched_slots,
         vacancy_hops,
         hop_limit,
+        True,
     )
     nearest = np.full(count, -1, dtype=np.int64)
     for row in range(count):
