@@ -951,3 +951,68 @@ def claim_round_padded(
         if claims[row] < 0:
             nearest[row] = table_slot[row, 0]
     return True, claims, proposed, found, hops, nearest
+
+
+@numba.njit(cache=True)
+def claim_holders(
+    holding: np.ndarray,
+    pattern_of: np.ndarray,
+    ids: np.ndarray,
+    pattern_before: np.ndarray,
+    claim_before: np.ndarray,
+    claim: np.ndarray,
+    swap_with: np.ndarray,
+):
+    """The controller's input to a claim round (``SwarmController._claim_all``): the robots
+    ``holding`` a pattern copy among ``ids`` (ascending), the row of their copy in ``ids``,
+    their claims, whom they last proposed to, and whether they held the same copy and
+    claim through the last round."""
+    robots = np.empty(len(holding), dtype=np.int64)
+    count = 0
+    for robot in range(len(holding)):
+        if holding[robot] and len(ids):
+            at = min(np.searchsorted(ids, pattern_of[robot]), len(ids) - 1)
+            if ids[at] == pattern_of[robot]:
+                robots[count] = robot
+                count += 1
+    robots = robots[:count]
+    groups = np.searchsorted(ids, pattern_of[robots])
+    steady = np.empty(count, dtype=np.bool_)
+    for row in range(count):
+        robot = robots[row]
+        same_copy = pattern_before[robot] == pattern_of[robot]
+        steady[row] = same_copy and claim_before[robot] == claim[robot]
+    return robots, groups, claim[robots], swap_with[robots], steady
+
+
+@numba.njit(cache=True)
+def keep_claims(
+    robots: np.ndarray,
+    groups: np.ndarray,
+    slots: np.ndarray,
+    starts: np.ndarray,
+    positions: np.ndarray,
+    claims: np.ndarray,
+    proposals: np.ndarray,
+    vacancies: np.ndarray,
+    hops: np.ndarray,
+    nearest: np.ndarray,
+    claim: np.ndarray,
+    swap_with: np.ndarray,
+    vacancy: np.ndarray,
+    vacancy_hops: np.ndarray,
+    steering_to: np.ndarray,
+    claim_distance: np.ndarray,
+) -> None:
+    """The controller's state after a claim round (``SwarmController._claim_all``), in
+    place: each robot's claim, proposal and vacancy; it steers to its claimed slot, else
+    to its nearest (Eq. 20); its distance (m) to its claimed slot (to slot 0 unclaimed)."""
+    for row in range(len(robots)):
+        robot, pattern, slot = robots[row], groups[row], claims[row]
+        claim[robot], swap_with[robot] = slot, proposals[row]
+        vacancy[robot, 0], vacancy[robot, 1] = vacancies[row, 0], vacancies[row, 1]
+        vacancy_hops[robot] = hops[row]
+        x, y = _point(slots, starts, pattern, slot if slot >= 0 else nearest[row])
+        steering_to[robot, 0], steering_to[robot, 1] = x, y
+        x, y = _point(slots, starts, pattern, max(slot, 0))
+        claim_distance[robot] = _distance(positions[robot, 0], positions[robot, 1], x, y)

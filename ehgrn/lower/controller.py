@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
+from ehgrn.lower import claims_kernels
 from ehgrn.lower.claims import (
     UNCLAIMED,
     NeighbourClaims,
@@ -598,36 +599,41 @@ class SwarmController:
         (``claims.claim_round``); a robot left without a claim steers to its nearest slot
         (Eq. 20) without claiming it, so it stays by the pattern until it learns of a free
         slot. Holders of a copy without slots keep their state."""
-        robots = np.flatnonzero(holding)
-        held = self.pattern_of[robots]
-        ids, book = self._slot_book(np.unique(held))
+        ids, book = self._slot_book(np.unique(self.pattern_of[holding]))
         if book is None:
             return
-        groups = np.minimum(np.searchsorted(ids, held), len(ids) - 1)
-        member = ids[groups] == held
-        robots, groups, held = robots[member], groups[member], held[member]
         pattern_before, claim_before = self._held_before
-        steady = (pattern_before[robots] == held) & (claim_before[robots] == self.claim[robots])
+        robots, groups, current, previous, steady = claims_kernels.claim_holders(
+            holding, self.pattern_of, ids, pattern_before, claim_before, self.claim, self.swap_with
+        )
         result = claim_round(
             positions,
             robots,
             groups,
-            self.claim[robots],
+            current,
             book,
             self._heard_claims(),
-            self.swap_with[robots],
+            previous,
             steady,
             self._verify_range(),
         )
-        claims = result.claims
-        self.claim[robots], self.swap_with[robots] = claims, result.proposals
-        self.vacancy[robots], self.vacancy_hops[robots] = result.vacancies, result.vacancy_hops
-        given = claims >= 0
-        self.steering_to[robots[given]] = book.point(groups[given], claims[given])
-        lost = ~given
-        self.steering_to[robots[lost]] = book.point(groups[lost], result.nearest[lost])
-        self.claim_distance[robots] = np.linalg.norm(
-            positions[robots] - book.point(groups, np.maximum(claims, 0)), axis=1
+        claims_kernels.keep_claims(
+            robots,
+            groups,
+            book.slots,
+            book.starts,
+            positions,
+            result.claims,
+            result.proposals,
+            result.vacancies,
+            result.vacancy_hops,
+            result.nearest,
+            self.claim,
+            self.swap_with,
+            self.vacancy,
+            self.vacancy_hops,
+            self.steering_to,
+            self.claim_distance,
         )
 
     def _slot_book(self, ids: NDArray[np.int64]) -> tuple[NDArray[np.int64], SlotBook | None]:

@@ -229,3 +229,85 @@ def test_a_swap_is_the_array_codes_on_mutual_proposals():
         case["heard"]["proposals"] = case["heard"]["receivers"].copy()
         case["verify"] = np.inf
         _same(_round(claims_arrays, case), _round(claims, case))
+
+
+def test_the_controllers_round_inputs_and_state_are_the_array_codes():
+    """``claim_holders`` and ``keep_claims`` against ``SwarmController._claim_all``'s array
+    code: copies not in the book, robots not holding, claims kept and lost."""
+    rng = np.random.default_rng(17)
+    for count in (0, 1, 9, 40):
+        for _ in range(20):
+            pattern_of = rng.integers(-1, 6, count)
+            holding = (pattern_of >= 0) & (rng.random(count) < 0.8)
+            ids = np.unique(rng.integers(0, 6, int(rng.integers(1, 5))))
+            claim = rng.integers(-1, 5, count)
+            swap_with = rng.integers(-1, count + 1, count)
+            pattern_before = np.where(rng.random(count) < 0.8, pattern_of, rng.integers(0, 6))
+            claim_before = np.where(rng.random(count) < 0.8, claim, rng.integers(-1, 5))
+            # the array code
+            robots = np.flatnonzero(holding)
+            held = pattern_of[robots]
+            groups = np.minimum(np.searchsorted(ids, held), len(ids) - 1)
+            member = ids[groups] == held
+            robots, groups, held = robots[member], groups[member], held[member]
+            steady = (pattern_before[robots] == held) & (claim_before[robots] == claim[robots])
+            expected = (robots, groups, claim[robots], swap_with[robots], steady)
+            got = claims_kernels.claim_holders(
+                holding, pattern_of, ids, pattern_before, claim_before, claim, swap_with
+            )
+            for a, b in zip(expected, got, strict=True):
+                np.testing.assert_array_equal(a, b, strict=True)
+
+            book = claims.SlotBook.of(
+                [claims.SlotIndex.of(_slots(rng, int(rng.integers(1, 8)))) for _ in ids]
+            )
+            sizes = book.sizes[groups]
+            result = claims.ClaimRound(
+                np.where(rng.random(len(robots)) < 0.7, rng.integers(0, sizes), -1),
+                rng.integers(-1, count + 1, len(robots)),
+                np.where(rng.random((len(robots), 1)) < 0.5, rng.random((len(robots), 2)), np.nan),
+                rng.integers(0, 9, len(robots)),
+                rng.integers(0, sizes),
+            )
+            positions = rng.integers(0, 16, (count, 2)) * GRID
+            state = [
+                claim.copy(),
+                swap_with.copy(),
+                np.full((count, 2), np.nan),
+                np.zeros(count, dtype=np.int64),
+                np.full((count, 2), np.nan),
+                np.full(count, np.inf),
+            ]
+            expected = [part.copy() for part in state]
+            (
+                new_claim,
+                new_swap,
+                vacancy,
+                vacancy_hops,
+                steering_to,
+                claim_distance,
+            ) = expected
+            new_claim[robots], new_swap[robots] = result.claims, result.proposals
+            vacancy[robots], vacancy_hops[robots] = result.vacancies, result.vacancy_hops
+            given = result.claims >= 0
+            steering_to[robots[given]] = book.point(groups[given], result.claims[given])
+            lost = ~given
+            steering_to[robots[lost]] = book.point(groups[lost], result.nearest[lost])
+            claim_distance[robots] = np.linalg.norm(
+                positions[robots] - book.point(groups, np.maximum(result.claims, 0)), axis=1
+            )
+            claims_kernels.keep_claims(
+                robots,
+                groups,
+                book.slots,
+                book.starts,
+                positions,
+                result.claims,
+                result.proposals,
+                result.vacancies,
+                result.vacancy_hops,
+                result.nearest,
+                *state,
+            )
+            for a, b in zip(expected, state, strict=True):
+                np.testing.assert_array_equal(a, b, strict=True)
