@@ -1016,3 +1016,31 @@ def keep_claims(
         steering_to[robot, 0], steering_to[robot, 1] = x, y
         x, y = _point(slots, starts, pattern, max(slot, 0))
         claim_distance[robot] = _distance(positions[robot, 0], positions[robot, 1], x, y)
+
+
+@numba.njit(cache=True)
+def claimed_points(
+    robots: np.ndarray,
+    pattern_of: np.ndarray,
+    claim: np.ndarray,
+    ids: np.ndarray,
+    starts: np.ndarray,
+    sizes: np.ndarray,
+    table: np.ndarray,
+) -> np.ndarray:
+    """The position (m) of each robot's claimed slot on the copy it holds (NaN: none), from
+    every copy's slots stacked in ``table`` (copies ``ids`` ascending, their first rows
+    ``starts`` and ``sizes``; a claim past the end is its copy's last slot)."""
+    points = np.full((len(robots), 2), np.nan)
+    for row in range(len(robots)):
+        robot = robots[row]
+        held, slot = pattern_of[robot], claim[robot]
+        if held < 0 or slot < 0:
+            continue
+        at = np.searchsorted(ids, held)
+        if at >= len(ids):
+            raise IndexError("a robot holds a pattern copy the controller does not know")
+        if sizes[at] > 0:
+            source = starts[at] + min(slot, sizes[at] - 1)
+            points[row, 0], points[row, 1] = table[source, 0], table[source, 1]
+    return points

@@ -333,18 +333,9 @@ class SwarmController:
 
     def _claimed_points(self, robots: NDArray[np.int64]) -> NDArray:
         """The position (m) of each robot's claimed slot on the copy it holds (NaN: none)."""
-        points = np.full((len(robots), 2), np.nan)
-        held, claim = self.pattern_of[robots], self.claim[robots]
-        rows = np.flatnonzero((held >= 0) & (claim >= 0))
-        if len(rows) == 0:
-            return points
-        ids, starts, sizes, table = self._slot_table()
-        where = np.searchsorted(ids, held[rows])
-        size = sizes[where]
-        given = size > 0
-        rows, where, size = rows[given], where[given], size[given]
-        points[rows] = table[starts[where] + np.minimum(claim[rows], size - 1)]
-        return points
+        return claims_kernels.claimed_points(
+            robots, self.pattern_of, self.claim, *self._slot_table()
+        )
 
     def _slot_table(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray, NDArray]:
         """Every pattern copy's slots stacked (ids ascending; first row and count of each),

@@ -311,3 +311,32 @@ def test_the_controllers_round_inputs_and_state_are_the_array_codes():
             )
             for a, b in zip(expected, state, strict=True):
                 np.testing.assert_array_equal(a, b, strict=True)
+
+
+def test_claimed_points_are_the_array_codes():
+    """``claimed_points`` against ``SwarmController._claimed_points``' array code: robots
+    without a copy or a claim, claims past their copy's end, copies without slots."""
+    rng = np.random.default_rng(19)
+    for count in (0, 1, 12, 50):
+        for _ in range(20):
+            ids = np.unique(rng.integers(0, 9, int(rng.integers(1, 5))))
+            copies = [_slots(rng, int(rng.integers(0, 7))) for _ in ids]
+            sizes = np.array([len(slots) for slots in copies], dtype=np.int64)
+            starts = np.cumsum(sizes) - sizes
+            table = np.vstack([*copies, np.zeros((0, 2))])
+            pattern_of = np.where(rng.random(count) < 0.8, rng.choice(ids, count), -1)
+            claim = rng.integers(-1, 9, count)
+            robots = rng.permutation(count)[: int(rng.integers(0, count + 1))]
+            # the array code
+            expected = np.full((len(robots), 2), np.nan)
+            held, claimed = pattern_of[robots], claim[robots]
+            rows = np.flatnonzero((held >= 0) & (claimed >= 0))
+            where = np.searchsorted(ids, held[rows])
+            size = sizes[where]
+            given = size > 0
+            rows, where, size = rows[given], where[given], size[given]
+            expected[rows] = table[starts[where] + np.minimum(claimed[rows], size - 1)]
+            got = claims_kernels.claimed_points(
+                robots, pattern_of, claim, ids, starts, sizes, table
+            )
+            np.testing.assert_array_equal(got, expected, strict=True)
