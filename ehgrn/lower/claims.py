@@ -499,6 +499,7 @@ def _claims(
             heard.receivers,
             heard.points,
             heard.positions,
+            False,
         )
         _spread_rivals(claims, moving & held, held_keys, nearby, known, 4 * candidates, ahead)
     if steady is not None:

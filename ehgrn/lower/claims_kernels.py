@@ -76,6 +76,14 @@ def _finite(points: np.ndarray, row: int) -> bool:
 
 
 @numba.njit(cache=True)
+def _minimum(value: float, other: float) -> float:
+    """``np.minimum``: NaN wins."""
+    if value != value or other != other:
+        return np.nan
+    return other if other < value else value
+
+
+@numba.njit(cache=True)
 def _before(value: float, other: float) -> bool:
     """numpy's sort order for floats: NaN after everything."""
     return value < other or (other != other and value == value)
@@ -449,24 +457,20 @@ def searchers_ahead(
     receivers: np.ndarray,
     points: np.ndarray,
     positions: np.ndarray,
+    dense: bool,
 ) -> np.ndarray:
     """``claims._searchers_ahead``: per robot that just chose a slot, the heard searchers
     nearer to it (those that heard a slot claimed, from farther than its nearest claimer,
     and those heard claiming nothing). ``rows``: each robot's row in the round (-1: not)."""
     ahead = np.zeros(len(claims), dtype=np.int64)
     keys = on_rows * width + on_slots
-    order = np.argsort(keys)
-    start = 0
-    while start < len(order):
-        end = start
-        nearest = np.inf
-        while end < len(order) and keys[order[end]] == keys[order[start]]:
-            distance = on_distances[order[end]]
-            if nearest == nearest and (distance != distance or distance < nearest):
-                nearest = distance  # np.minimum: NaN wins
-            end += 1
-        for edge in order[start:end]:
-            if on_distances[edge] > nearest:
+    # per (receiver, slot) heard claimed: its nearest claimer's distance (m)
+    if dense:
+        nearest = np.full(len(claims) * width, np.inf)
+        for edge in range(len(keys)):
+            nearest[keys[edge]] = _minimum(nearest[keys[edge]], on_distances[edge])
+        for edge in range(len(keys)):
+            if on_distances[edge] > nearest[keys[edge]]:
                 _count_ahead(
                     ahead,
                     claims,
@@ -479,7 +483,30 @@ def searchers_ahead(
                     on_positions,
                     edge,
                 )
-        start = end
+    else:
+        order = np.argsort(keys)
+        start = 0
+        while start < len(order):
+            end = start
+            least = np.inf
+            while end < len(order) and keys[order[end]] == keys[order[start]]:
+                least = _minimum(least, on_distances[order[end]])
+                end += 1
+            for edge in order[start:end]:
+                if on_distances[edge] > least:
+                    _count_ahead(
+                        ahead,
+                        claims,
+                        moving,
+                        mine,
+                        groups,
+                        slots,
+                        starts,
+                        on_rows[edge],
+                        on_positions,
+                        edge,
+                    )
+            start = end
     for edge in range(len(receivers)):
         row = rows[receivers[edge]]
         if row >= 0 and not _finite(points, edge):
@@ -872,6 +899,7 @@ def claim_round_padded(
             receivers,
             points,
             heard_positions,
+            True,
         )
         herd, rivals = herd_rivals(moving & held, held_keys, blocked, claims, ahead, True)
         if len(herd):
