@@ -1,10 +1,12 @@
 """Compiled kernels of the slot-claim rounds (``claims.py``): each fuses a chain of small
 array operations of one round into a loop over the heard edges or the round's robots, with
 the same IEEE operations in the same order (distances are the root of dx^2 + dy^2, as the
-KD-tree and ``claims._length`` compute them). A claim's key is row * width + slot
+KD-tree and ``np.linalg.norm`` compute them). A claim's key is row * width + slot
 (``claims.SlotBook``); a set of keys is a sorted array searched by bisection, or for a small
 book (``claim_round_padded``) each key's count, indexed by key. Nothing here grows faster
-than the heard edges or the robots times the columns searched or a small book's width."""
+than the heard edges or the robots times the columns searched or a small book's width.
+The helpers (``_``) are inlined: a compiled call that passes arrays counts references,
+which in the loops over slots and edges cost some 50 times the work (measured)."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _bisect(keys: np.ndarray, value: int, after: bool) -> int:
     """Where ``value`` goes in the sorted ``keys``: before its equals, or ``after`` them."""
     low, high = 0, len(keys)
@@ -27,7 +29,7 @@ def _bisect(keys: np.ndarray, value: int, after: bool) -> int:
     return low
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _count(keys: np.ndarray, value: int, dense: bool) -> int:
     """How often ``value`` is in a key set: ``keys`` sorted, or if ``dense`` each key's
     count (indexed by key: a small book's rows * width keys)."""
@@ -36,7 +38,7 @@ def _count(keys: np.ndarray, value: int, dense: bool) -> int:
     return _bisect(keys, value, True) - _bisect(keys, value, False)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _has(keys: np.ndarray, value: int, dense: bool) -> bool:
     """Whether ``value`` is in a key set (``_count``)."""
     if dense:
@@ -45,7 +47,7 @@ def _has(keys: np.ndarray, value: int, dense: bool) -> bool:
     return at < len(keys) and keys[at] == value
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _key_set(keys: np.ndarray, size: int, dense: bool) -> np.ndarray:
     """``keys`` as a key set: sorted, or if ``dense`` counted (``size`` keys)."""
     if not dense:
@@ -56,7 +58,7 @@ def _key_set(keys: np.ndarray, size: int, dense: bool) -> np.ndarray:
     return counts
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _ordered(keys: np.ndarray, dense: bool) -> np.ndarray:
     """A key set's keys in ascending order."""
     if not dense:
@@ -64,18 +66,18 @@ def _ordered(keys: np.ndarray, dense: bool) -> np.ndarray:
     return np.repeat(np.arange(len(keys)), keys)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _distance(x: float, y: float, to_x: float, to_y: float) -> float:
     dx, dy = x - to_x, y - to_y
     return math.sqrt(dx * dx + dy * dy)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _finite(points: np.ndarray, row: int) -> bool:
     return math.isfinite(points[row, 0]) and math.isfinite(points[row, 1])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _minimum(value: float, other: float) -> float:
     """``np.minimum``: NaN wins."""
     if value != value or other != other:
@@ -83,7 +85,7 @@ def _minimum(value: float, other: float) -> float:
     return other if other < value else value
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _before(value: float, other: float) -> bool:
     """numpy's sort order for floats: NaN after everything."""
     return value < other or (other != other and value == value)
@@ -279,7 +281,7 @@ def heard_slots(
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _point(slots: np.ndarray, starts: np.ndarray, pattern: int, slot: int) -> tuple[float, float]:
     row = starts[pattern] + slot
     return slots[row, 0], slots[row, 1]
@@ -350,7 +352,7 @@ def settle_claims(
     return claims, keep, held, held_keys, blocked, claimed, vouched
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _allowed(
     key: int,
     distance: float,
@@ -514,7 +516,7 @@ def searchers_ahead(
     return ahead
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _count_ahead(
     ahead: np.ndarray,
     claims: np.ndarray,
@@ -602,7 +604,7 @@ def pick_rivals(
                 break
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _square(x: float, y: float, to_x: float, to_y: float) -> float:
     dx, dy = x - to_x, y - to_y
     return dx * dx + dy * dy
