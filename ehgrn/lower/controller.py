@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
+from ehgrn.lower import claims_kernels
 from ehgrn.lower.claims import (
     UNCLAIMED,
     NeighbourClaims,
@@ -341,18 +342,9 @@ class SwarmController:
 
     def _claimed_points(self, robots: NDArray[np.int64]) -> NDArray:
         """The position (m) of each robot's claimed slot on the copy it holds (NaN: none)."""
-        points = np.full((len(robots), 2), np.nan)
-        held, claim = self.pattern_of[robots], self.claim[robots]
-        rows = np.flatnonzero((held >= 0) & (claim >= 0))
-        if len(rows) == 0:
-            return points
-        ids, starts, sizes, table = self._slot_table()
-        where = np.searchsorted(ids, held[rows])
-        size = sizes[where]
-        given = size > 0
-        rows, where, size = rows[given], where[given], size[given]
-        points[rows] = table[starts[where] + np.minimum(claim[rows], size - 1)]
-        return points
+        return claims_kernels.claimed_points(
+            robots, self.pattern_of, self.claim, *self._slot_table()
+        )
 
     def _slot_table(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray, NDArray]:
         """Every pattern copy's slots stacked (ids ascending; first row and count of each),
@@ -605,36 +597,41 @@ class SwarmController:
         (``claims.claim_round``); a robot left without a claim steers to its nearest slot
         (Eq. 20) without claiming it, so it stays by the pattern until it learns of a free
         slot. Holders of a copy without slots keep their state."""
-        robots = np.flatnonzero(holding)
-        held = self.pattern_of[robots]
-        ids, book = self._slot_book(np.unique(held))
+        ids, book = self._slot_book(np.unique(self.pattern_of[holding]))
         if book is None:
             return
-        groups = np.minimum(np.searchsorted(ids, held), len(ids) - 1)
-        member = ids[groups] == held
-        robots, groups, held = robots[member], groups[member], held[member]
         pattern_before, claim_before = self._held_before
-        steady = (pattern_before[robots] == held) & (claim_before[robots] == self.claim[robots])
+        robots, groups, current, previous, steady = claims_kernels.claim_holders(
+            holding, self.pattern_of, ids, pattern_before, claim_before, self.claim, self.swap_with
+        )
         result = claim_round(
             positions,
             robots,
             groups,
-            self.claim[robots],
+            current,
             book,
             self._heard_claims(),
-            self.swap_with[robots],
+            previous,
             steady,
             self._verify_range(),
         )
-        claims = result.claims
-        self.claim[robots], self.swap_with[robots] = claims, result.proposals
-        self.vacancy[robots], self.vacancy_hops[robots] = result.vacancies, result.vacancy_hops
-        given = claims >= 0
-        self.steering_to[robots[given]] = book.point(groups[given], claims[given])
-        lost = ~given
-        self.steering_to[robots[lost]] = book.point(groups[lost], result.nearest[lost])
-        self.claim_distance[robots] = np.linalg.norm(
-            positions[robots] - book.point(groups, np.maximum(claims, 0)), axis=1
+        claims_kernels.keep_claims(
+            robots,
+            groups,
+            book.slots,
+            book.starts,
+            positions,
+            result.claims,
+            result.proposals,
+            result.vacancies,
+            result.vacancy_hops,
+            result.nearest,
+            self.claim,
+            self.swap_with,
+            self.vacancy,
+            self.vacancy_hops,
+            self.steering_to,
+            self.claim_distance,
         )
 
     def _slot_book(self, ids: NDArray[np.int64]) -> tuple[NDArray[np.int64], SlotBook | None]:
