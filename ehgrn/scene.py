@@ -107,7 +107,7 @@ def whole_ratio(fast: float, slow: float) -> int | None:
 class Rates:
     """Loop rates (Hz): physics > control > upper layer, each a whole multiple of the next."""
 
-    physics: float = 100.0
+    physics: float = 80.0
     control: float = 20.0
     upper: float = 2.0
     log: float = 10.0

@@ -4,7 +4,7 @@
   <default>
     <default class="epuck">
       <geom contype="0" conaffinity="0" density="0"/>
-      <joint type="hinge" axis="0 1 0" damping="0.00001" armature="0.00001"/>
+      <joint type="hinge" axis="0 1 0" damping="0.00001" armature="0.000015"/>
       <velocity kv="0.005" ctrlrange="-6.28 6.28" forcerange="-0.01 0.01"/>
       <default class="visual">
         <geom group="2" contype="0" conaffinity="0" mass="0"/>

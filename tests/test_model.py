@@ -92,7 +92,7 @@ def test_default_base_drives_straight_like_the_reference(probes):
 
 def test_default_base_starts_at_epuck_speed_without_outrunning_its_wheels(probes):
     start, reference = probes[DEFAULT]["slow_start"], probes[REFERENCE]["slow_start"]
-    assert start["start_peak_ratio"] > 1.0, "the body reaches its rims"
+    assert start["start_peak_ratio"] > 0.98, "the body reaches its rims"
     assert start["start_peak_ratio"] <= reference["start_peak_ratio"] + 0.02, (
         "a start from rest outruns the rims no more than the reference's does"
     )

@@ -15,7 +15,7 @@ def test_minimal_scene_takes_documented_defaults():
     assert scene.sensing_range == 10.0 and scene.comm_range == 5.0
     assert scene.requirement.d_min == 2.0 and scene.params == "default"
     assert scene.obstacles == () and scene.obstacles_in_upper_layer
-    assert scene.physics.base == "planar" and scene.rates.physics == 100.0
+    assert scene.physics.base == "planar" and scene.rates.physics == 80.0
 
 
 def test_path_interpolates_and_holds_its_last_point():
@@ -200,7 +200,7 @@ def test_load_scene_names_the_file_in_every_error(tmp_path):
 def test_loop_rates_divide_into_whole_steps_or_are_refused():
     from ehgrn.scene import Rates, whole_ratio
 
-    assert Rates().steps("control", "physics") == 5, "100 Hz physics under 20 Hz control"
+    assert Rates().steps("control", "physics") == 4, "80 Hz physics under 20 Hz control"
     rates = Rates(physics=200.0)
     assert rates.steps("control", "physics") == 10 and rates.steps("upper", "control") == 10
     assert rates.steps("log", "physics") == 20
@@ -333,7 +333,7 @@ def test_every_required_field_says_it_is_required(edit, field):
         (
             lambda t: t + "[rates]\ncontrol_hz = 30.0\n",
             "rates.control_hz",
-            "30 Hz must divide 100 Hz a whole number of times",
+            "30 Hz must divide 80 Hz a whole number of times",
         ),
     ],
 )
