@@ -28,3 +28,8 @@ if ! { .venv/bin/python -m pip install -q --upgrade pip && .venv/bin/python -m p
 fi
 rm -f "$log"
 .venv/bin/python -c "import ehgrn, mujoco, geomdl, cma, mcap, sklearn" 
+# Compile the loop's numba kernels into their cache once (about 80 s of CPU on a fresh
+# install; afterwards a run loads them in under a second): two short runs that reach them all.
+for scene in fig4_two_targets_moving_obstacle epuck_single_target; do
+  .venv/bin/ehgrn run "scenes/$scene.toml" --set duration=2 >/dev/null
+done
