@@ -4,128 +4,24 @@ its chains of small array operations became the kernels of ``claims_kernels.py``
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
+from ehgrn.lower.claims import (  # unchanged by the kernels: shared, not copied
+    UNCLAIMED,
+    UNPROPOSED,
+    VACANCY_HOPS,
+    ClaimRound,
+    NeighbourClaims,
+    SlotBook,
+    SlotIndex,
+    _rows,
+    _SlotClaims,
+    _where,
+)
 from ehgrn.lower.messages import run_starts
-
-UNCLAIMED = -1
-
-
-@dataclass(frozen=True)
-class NeighbourClaims:
-    """Claims heard: robot ``receivers[k]`` heard ``senders[k]`` claim the slot at
-    ``points[k]`` (m) from ``distances[k]`` (m) away."""
-
-    receivers: NDArray[np.int64]
-    senders: NDArray[np.int64]
-    points: NDArray  # (E, 2)
-    distances: NDArray  # (E,)
-    positions: NDArray  # (E, 2), the sender's position estimate
-    proposals: NDArray[np.int64]  # (E,), whom the sender proposed to swap with (-1: nobody)
-    vacancies: NDArray | None = None  # (E, 2), the slot the sender vouches is free (NaN: none)
-    vacancy_hops: NDArray[np.int64] | None = None  # (E,), hops from whoever checked it
-
-
-@dataclass(frozen=True)
-class SlotIndex:
-    """A pattern's slots (S, 2) m with their KD-tree and claim tolerance (m), built once per
-    pattern copy rather than once per round."""
-
-    slots: NDArray
-    tree: cKDTree
-    tolerance: float  # a claim this near a slot is a claim on it
-
-    @classmethod
-    def of(cls, slots: NDArray) -> SlotIndex:
-        tree = cKDTree(slots)
-        return cls(slots, tree, 0.5 * _spacing(slots, tree))
-
-
-#: m between the planes on which a ``SlotBook`` lays its patterns: more than any distance
-#: within an arena, so that a robot finds every slot of its own pattern before another's.
-PLANE_SEPARATION = 1e7
-
-
-@dataclass(frozen=True)
-class SlotBook:
-    """Several patterns' slots in one table for one claim round over all of them: pattern
-    g's slots are rows ``starts[g]:starts[g] + sizes[g]`` of ``slots`` (m), claimed within
-    ``tolerances[g]`` (m). One KD-tree serves every pattern: pattern g's slots lie on the
-    plane z = g * ``PLANE_SEPARATION`` and a robot queries from its pattern's plane, so it
-    meets its own pattern's slots first, at the very distances a tree of that pattern alone
-    gives (the third coordinate adds an exact zero). A book of one pattern uses its tree."""
-
-    slots: NDArray  # (T, 2)
-    starts: NDArray[np.int64]  # (G,)
-    sizes: NDArray[np.int64]  # (G,), each at least 1
-    tolerances: NDArray  # (G,)
-    tree: cKDTree
-    width: int  # the largest pattern's slot count: a claim's key is row * width + slot
-    padded: NDArray | None  # (G, width, 2): each pattern's slots, then +inf (small books)
-
-    @classmethod
-    def of(cls, indices: Sequence[SlotIndex]) -> SlotBook:
-        """From the patterns' slot indices (none of them empty)."""
-        sizes = np.array([len(index.slots) for index in indices], dtype=np.int64)
-        tolerances = np.array([index.tolerance for index in indices])
-        if len(indices) == 1:
-            slots, tree = indices[0].slots, indices[0].tree
-        else:
-            slots = np.vstack([index.slots for index in indices])
-            planes = np.repeat(np.arange(len(indices)) * PLANE_SEPARATION, sizes)
-            tree = cKDTree(np.column_stack([slots, planes]))
-        starts = np.cumsum(sizes) - sizes
-        width = int(sizes.max())
-        padded = None
-        if width <= DENSE_WIDTH:
-            padded = np.full((len(sizes), width, 2), np.inf)
-            padded[
-                np.repeat(np.arange(len(sizes)), sizes),
-                np.arange(len(slots)) - np.repeat(starts, sizes),
-            ] = slots
-        return cls(slots, starts, sizes, tolerances, tree, width, padded)
-
-    def point(self, groups: NDArray[np.int64], slots: NDArray[np.int64]) -> NDArray:
-        """Where (m) slot ``slots[i]`` of pattern ``groups[i]`` is."""
-        return self.slots[self.starts[groups] + slots]
-
-    def match(
-        self, points: NDArray, groups: NDArray[np.int64]
-    ) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
-        """Which ``points`` (m) lie within their pattern's tolerance of one of its slots,
-        and that slot for each of those (one tree query for all)."""
-        # the bound only prunes the search: a slot within the tolerance is found either way
-        bound = np.nextafter(self.tolerances.max(), np.inf)
-        gap, slot = self.tree.query(self._lift(points, groups), distance_upper_bound=bound)
-        same = gap <= self.tolerances[groups]
-        return same, np.asarray(slot, dtype=np.int64)[same] - self.starts[groups[same]]
-
-    def nearest(
-        self, points: NDArray, groups: NDArray[np.int64], k: NDArray[np.int64]
-    ) -> tuple[NDArray, NDArray[np.int64], NDArray[np.bool_]]:
-        """The ``k[i]`` slots of pattern ``groups[i]`` nearest ``points[i]``, nearest first:
-        distances (m) and slots (n, max k), and which columns count (the first ``k[i]``)."""
-        width = int(k.max(initial=1))
-        distance, slot = self.tree.query(self._lift(points, groups), k=width)
-        distance, slot = distance.reshape(len(points), width), slot.reshape(len(points), width)
-        valid = np.arange(width) < k[:, None]
-        return distance, slot - self.starts[groups][:, None], valid
-
-    def _lift(self, points: NDArray, groups: NDArray[np.int64]) -> NDArray:
-        if len(self.sizes) == 1:
-            return points
-        return np.column_stack([points, groups * PLANE_SEPARATION])
-
-
-#: Books whose largest pattern has at most this many slots search a table of each holder's
-#: distance to every slot of its pattern (R x width numbers: linear in the holders R, and
-#: one sort replaces several tree queries a round); larger ones query the KD-tree.
-DENSE_WIDTH = 64
 
 
 class _Nearby:
@@ -152,20 +48,6 @@ class _Nearby:
         width = int(k.max(initial=1))
         distance, slot = self.table[0][rows, :width], self.table[1][rows, :width]
         return distance, slot, np.arange(width) < k[:, None]
-
-
-@dataclass(frozen=True)
-class ClaimRound:
-    """What one claim round gives each robot: its claim (slot of its pattern, ``UNCLAIMED``:
-    none), whom it proposes to swap with (-1: nobody), the vacancy it vouches for (m, NaN:
-    none) with its hops, and for a robot left unclaimed its nearest slot (Eq. 20, to steer
-    to without claiming it; ``UNCLAIMED`` for the others)."""
-
-    claims: NDArray[np.int64]
-    proposals: NDArray[np.int64]
-    vacancies: NDArray  # (R, 2)
-    vacancy_hops: NDArray[np.int64]
-    nearest: NDArray[np.int64]
 
 
 def claim_round(
@@ -306,31 +188,6 @@ def claim_slots(
     return claims, proposals
 
 
-UNPROPOSED = -1
-
-
-def _rows(count: int, robots: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Each of ``count`` robots' row in ``robots`` (-1: not there)."""
-    rows = np.full(count, -1, dtype=np.int64)
-    rows[robots] = np.arange(len(robots))
-    return rows
-
-
-@dataclass(frozen=True)
-class _SlotClaims:
-    """The heard claims that fall on a slot of the receiver's pattern: edge k's receiver
-    ``receivers[k]`` (in row ``rows[k]`` of the round) heard ``senders[k]`` claim slot
-    ``slots[k]``."""
-
-    rows: NDArray[np.int64]
-    receivers: NDArray[np.int64]
-    senders: NDArray[np.int64]
-    slots: NDArray[np.int64]
-    distances: NDArray
-    positions: NDArray
-    proposals: NDArray[np.int64]
-
-
 @dataclass(frozen=True)
 class _Hearing:
     """A round's heard claims on its holders' slots, and the vacancies vouched to them:
@@ -418,11 +275,6 @@ def _length(offsets: NDArray) -> NDArray:
     """Each row's Euclidean length (m): what ``np.linalg.norm(offsets, axis=1)`` computes,
     without its checks (this runs a few times every round)."""
     return np.sqrt(np.add.reduce(offsets * offsets, axis=1))
-
-
-def _where(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
-    """``np.flatnonzero`` of a 1-D mask."""
-    return mask.nonzero()[0]
 
 
 def _finite(points: NDArray) -> NDArray[np.bool_]:
@@ -627,11 +479,6 @@ def _first_allowed(
     return np.where(found, slot[at, first], -1), np.where(found, distance[at, first], np.inf)
 
 
-#: Hops a vacancy travels from the robot that checked it (then it is dropped: a vacancy that
-#: was filled meanwhile cannot circulate for longer).
-VACANCY_HOPS = 8
-
-
 def vouch_vacancies(
     positions: NDArray,
     robots: NDArray[np.int64],
@@ -776,11 +623,3 @@ def _contains(
         keys = np.sort(keys)
     at = np.minimum(np.searchsorted(keys, values), len(keys) - 1)
     return keys[at] == values
-
-
-def _spacing(slots: NDArray, tree: cKDTree) -> float:
-    """Smallest distance (m) between two slots (inf for a single slot)."""
-    if len(slots) < 2:
-        return np.inf
-    gaps, _ = tree.query(slots, k=2)
-    return float(gaps[:, 1].min())
