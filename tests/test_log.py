@@ -20,7 +20,7 @@ from mcap.stream_reader import StreamReader
 import ehgrn
 from ehgrn.jobs import metrics_job, replay_job
 from ehgrn.observers.mcap_log import McapLogger
-from ehgrn.scene import load_scene
+from ehgrn.scene import load_scene, parse_scene
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import resolve_genome
 from tests.conftest import SHORT_SCENE, start_cli, wait_for
@@ -362,6 +362,51 @@ def test_sigint_finishes_the_file_and_exits_130(tmp_path):
         reader = make_reader(stream)
         summary = reader.get_summary()
         assert summary is not None and summary.statistics.message_count > 50
+
+
+def test_an_interrupt_inside_a_compiled_kernel_is_an_interrupt(tmp_path, monkeypatch):
+    """A KeyboardInterrupt that lands inside a kernel's call back into Python comes out of
+    numba as a chain of SystemErrors; the run raises the interrupt itself, and its log is
+    still finished."""
+    scene_path = tmp_path / "short.toml"
+    scene_path.write_text(SHORT_SCENE)
+    scene = load_scene(scene_path)
+    simulation = Simulation(scene)
+    logger = McapLogger(
+        tmp_path / "run.mcap", scene.text, str(scene_path), {}, simulation.start_poses, 0
+    )
+    simulation.observers.append(logger)
+    step = simulation.control_step
+
+    def interrupted_at_the_third_step(index: int) -> None:
+        if index == 2:
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as interrupt:
+                try:
+                    raise SystemError(
+                        "_numba_unpickle returned a result with an exception set"
+                    ) from interrupt
+                except SystemError as inner:
+                    raise SystemError("kernel returned a result with an exception set") from inner
+        step(index)
+
+    monkeypatch.setattr(simulation, "control_step", interrupted_at_the_third_step)
+    with pytest.raises(KeyboardInterrupt):
+        simulation.run()
+    with open(tmp_path / "run.mcap", "rb") as stream:
+        assert make_reader(stream).get_summary() is not None
+
+
+def test_a_system_error_of_another_cause_stays_an_error(monkeypatch):
+    simulation = Simulation(parse_scene(SHORT_SCENE))
+
+    def broken(index: int) -> None:
+        raise SystemError("something else")
+
+    monkeypatch.setattr(simulation, "control_step", broken)
+    with pytest.raises(SystemError, match="something else"):
+        simulation.run()
 
 
 @pytest.mark.slow  # a long CLI run in a subprocess

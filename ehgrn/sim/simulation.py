@@ -484,6 +484,15 @@ class Simulation:
                     self._publish()
                 if bar is not None:
                     bar.update(1)
+        except SystemError as error:
+            # Ctrl-C or SIGTERM landing inside a compiled kernel (in numba's calls back into
+            # Python) comes out as a chain of SystemErrors caused by the KeyboardInterrupt.
+            cause = error.__cause__
+            while isinstance(cause, SystemError):
+                cause = cause.__cause__
+            if isinstance(cause, KeyboardInterrupt):
+                raise cause from None
+            raise
         finally:
             wall = time.perf_counter() - started
             self.wall_time = wall
