@@ -466,49 +466,40 @@ def searchers_ahead(
     and those heard claiming nothing). ``rows``: each robot's row in the round (-1: not)."""
     ahead = np.zeros(len(claims), dtype=np.int64)
     keys = on_rows * width + on_slots
-    # per (receiver, slot) heard claimed: its nearest claimer's distance (m)
+    # per edge: the nearest claimer's distance (m) of its (receiver, slot) heard claimed
+    least = np.empty(len(keys))
     if dense:
         nearest = np.full(len(claims) * width, np.inf)
         for edge in range(len(keys)):
             nearest[keys[edge]] = _minimum(nearest[keys[edge]], on_distances[edge])
         for edge in range(len(keys)):
-            if on_distances[edge] > nearest[keys[edge]]:
-                _count_ahead(
-                    ahead,
-                    claims,
-                    moving,
-                    mine,
-                    groups,
-                    slots,
-                    starts,
-                    on_rows[edge],
-                    on_positions,
-                    edge,
-                )
+            least[edge] = nearest[keys[edge]]
     else:
         order = np.argsort(keys)
         start = 0
         while start < len(order):
             end = start
-            least = np.inf
+            nearest_of_key = np.inf
             while end < len(order) and keys[order[end]] == keys[order[start]]:
-                least = _minimum(least, on_distances[order[end]])
+                nearest_of_key = _minimum(nearest_of_key, on_distances[order[end]])
                 end += 1
             for edge in order[start:end]:
-                if on_distances[edge] > least:
-                    _count_ahead(
-                        ahead,
-                        claims,
-                        moving,
-                        mine,
-                        groups,
-                        slots,
-                        starts,
-                        on_rows[edge],
-                        on_positions,
-                        edge,
-                    )
+                least[edge] = nearest_of_key
             start = end
+    for edge in range(len(keys)):  # counts only: the order of the edges does not matter
+        if on_distances[edge] > least[edge]:
+            _count_ahead(
+                ahead,
+                claims,
+                moving,
+                mine,
+                groups,
+                slots,
+                starts,
+                on_rows[edge],
+                on_positions,
+                edge,
+            )
     for edge in range(len(receivers)):
         row = rows[receivers[edge]]
         if row >= 0 and not _finite(points, edge):
