@@ -152,6 +152,11 @@ class Physics:
         'robot base joints: "planar" (slide x, y, z and a yaw hinge, no casters) or "free" '
         "(a free joint on two wheels and two frictionless casters)",
     )
+    sleep: bool = option(
+        True,
+        "let a robot at rest whose wheels are commanded to stop sleep (MuJoCo's sleeping "
+        "islands); a wheel command, a touch or a moving obstacle wakes it",
+    )
 
 
 #: r_n of Eqs. 15-16 (m), chosen by measurement (docs/model.md).
@@ -427,7 +432,10 @@ def parse_scene(text: str, source: str = "<scene>") -> Scene:
     _check_rates(rates, source)
 
     physics_table = _Fields(root.raw("physics", {}), source, "physics")
-    physics = Physics(base=physics_table.string("base", Physics().base))
+    physics = Physics(
+        base=physics_table.string("base", Physics().base),
+        sleep=physics_table.boolean("sleep", Physics().sleep),
+    )
     if physics.base not in BASES:
         raise physics_table.fail("base", f"must be one of {', '.join(BASES)}, got {physics.base!r}")
     physics_table.finish()

@@ -1,7 +1,7 @@
 """Benchmark the full simulation loop against bare ``mj_step`` on the same model, in one run.
 
     python tools/bench_sim.py [--seconds 20] [--robots 20,100,1000,5000] [--spacing 0.4]
-                              [--physics-hz HZ] [--control-hz HZ] [--upper-hz HZ]
+                              [--physics-hz HZ] [--control-hz HZ] [--upper-hz HZ] [--no-sleep]
 
 Cases, each in its own process (so that its peak memory is its own):
 
@@ -140,6 +140,7 @@ def measure(scene: Scene) -> dict:
     started, cpu_started = time.perf_counter(), time.process_time()
     for ctrl in commands:
         data.ctrl[:] = ctrl
+        simulation.arena.wake_commanded(data)
         mujoco.mj_step(model, data, substeps)
     bare = time.perf_counter() - started
     cpu_bare = time.process_time() - cpu_started
@@ -207,6 +208,9 @@ def main() -> None:
     parser.add_argument(
         "--slot-rule", choices=("claims", "assignment", "nearest"), help="slot rule of every case"
     )
+    parser.add_argument(
+        "--no-sleep", action="store_true", help="keep every robot awake ([physics] sleep = false)"
+    )
     parser.add_argument("--case", help=argparse.SUPPRESS)  # kind:count:seconds, one process
     arguments = parser.parse_args()
     rates = [
@@ -218,7 +222,7 @@ def main() -> None:
             ("slot-rule", arguments.slot_rule),
         )
         if value
-    ]
+    ] + (["--no-sleep"] if arguments.no_sleep else [])
     if arguments.case:
         kind, count, seconds = arguments.case.split(":")
         started = time.perf_counter()
@@ -227,6 +231,8 @@ def main() -> None:
         scene = _case(kind, int(count), float(seconds))
         scene = _with_rates(scene, arguments.physics_hz, arguments.control_hz, arguments.upper_hz)
         scene = _with_slot_rule(scene, arguments.slot_rule)
+        if arguments.no_sleep:
+            scene = replace(scene, physics=replace(scene.physics, sleep=False))
         print(json.dumps(measure(scene) | {"start_up": start_up}))
         return
     capacity = ring_capacity(arguments.spacing)
@@ -254,7 +260,8 @@ def main() -> None:
         f"\none swarm: {capacity} robots, the ring's length over {arguments.spacing} m; "
         "a robot-step is one robot for one control step "
         f"({arguments.control_hz or Rates().control:g} Hz); slot rule: "
-        f"{arguments.slot_rule or 'claims (the default)'}"
+        f"{arguments.slot_rule or 'claims (the default)'}; sleeping "
+        f"{'off' if arguments.no_sleep else 'on (the default)'}"
     )
 
 

@@ -47,6 +47,7 @@ class Arena:
     base: str  # "planar" or "free"
     robot_qpos: NDArray[np.int64]  # (N,) start of each robot's base joints in qpos
     robot_qvel: NDArray[np.int64]  # (N,) start in qvel
+    robot_trees: NDArray[np.int64]  # (N,) kinematic tree of each robot (sleep state)
     robot_shell_geoms: NDArray[np.int64]  # (N,) collision geom of each robot body
     left_actuators: NDArray[np.int64]
     right_actuators: NDArray[np.int64]
@@ -77,6 +78,19 @@ class Arena:
         """World-frame planar velocities (N, 2, m/s) of the robots' base frames: the first
         two base dofs in both bases (a free joint's linear velocity is in the world frame)."""
         return qvel[self._velocity_rows]
+
+    def wake_commanded(self, data: mujoco.MjData) -> None:
+        """Wake every sleeping robot whose wheels are commanded to turn.
+
+        MuJoCo wakes a sleeping tree on a touch by an awake tree or a mocap body, but not on a
+        change of ``ctrl`` (its waking happens before actuation). Writing -0.0 into a sleeping
+        tree's velocity is the documented manual wake: the velocity is exactly zero already,
+        and the bytewise check sees the sign bit. Call before ``mj_step`` after setting ctrl.
+        """
+        ctrl = data.ctrl
+        commanded = (ctrl[self.left_actuators] != 0) | (ctrl[self.right_actuators] != 0)
+        waking = commanded & (data.tree_asleep[self.robot_trees] >= 0)
+        data.qvel[self.robot_qvel[waking]] = -0.0
 
     def set_poses(self, qpos: NDArray, positions: NDArray, headings: NDArray) -> None:
         """Write planar poses into ``qpos`` (on the floor, upright)."""
@@ -120,6 +134,8 @@ def _world(scene: Scene, extent: float) -> mujoco.MjSpec:
     spec.compiler.autolimits = True
     spec.option.timestep = 1.0 / scene.rates.physics
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    if scene.physics.sleep:
+        spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
     spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
     spec.visual.headlight.specular = [0.0, 0.0, 0.0]
@@ -196,6 +212,7 @@ def _with_robots(spec: mujoco.MjSpec, robot: mujoco.MjSpec, count: int, base: st
         for element in copy.iter():
             if "name" in element.attrib:
                 element.set("name", prefix + element.get("name"))
+        copy.set("sleep", "allowed")  # actuated trees never sleep by default: see wake_commanded
         for position, joint in enumerate(_base_joints(prefix + "root", base)):
             copy.insert(position, joint)
         robots.append(copy)
@@ -296,6 +313,7 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
         base=base,
         robot_qpos=model.jnt_qposadr[joints].astype(np.int64),
         robot_qvel=model.jnt_dofadr[joints].astype(np.int64),
+        robot_trees=model.body_treeid[model.jnt_bodyid[joints]].astype(np.int64),
         robot_shell_geoms=ids(mujoco.mjtObj.mjOBJ_GEOM, [f"robot{i}/shell" for i in range(count)]),
         left_actuators=ids(
             mujoco.mjtObj.mjOBJ_ACTUATOR, [f"robot{i}/left_wheel" for i in range(count)]

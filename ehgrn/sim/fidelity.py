@@ -31,9 +31,15 @@ OBSTACLE_SPEED = 0.6  # m/s, the paper's moving obstacle
 OBSTACLE_RADIUS = 0.5  # m
 
 
-def _world(
-    poses: list[list[float]], base: str, physics_hz: float, obstacle_path: str = ""
+def probe_world(
+    poses: list[list[float]],
+    base: str = Physics().base,
+    physics_hz: float = Rates().physics,
+    obstacle_path: str = "",
+    sleep: bool = Physics().sleep,
 ) -> tuple[Arena, mujoco.MjData, Scene]:
+    """Robots at ``poses`` (x, y, heading) on bare MuJoCo, at rest, with a far target and an
+    obstacle of 0.5 m on ``obstacle_path`` if given (scene file ``path`` syntax)."""
     rows = ", ".join(f"[{x}, {y}, {h}]" for x, y, h in poses)
     obstacle = (
         f"[[obstacles]]\nradius = {OBSTACLE_RADIUS}\npath = {obstacle_path}\n"
@@ -50,7 +56,9 @@ positions = [{rows}]
 position = [30.0, 30.0]
 {obstacle}""")
     scene = dataclasses.replace(
-        scene, physics=Physics(base=base), rates=dataclasses.replace(Rates(), physics=physics_hz)
+        scene,
+        physics=Physics(base=base, sleep=sleep),
+        rates=dataclasses.replace(Rates(), physics=physics_hz),
     )
     arena = build_arena(scene, np.asarray(scene.positions))
     data = mujoco.MjData(arena.model)
@@ -64,6 +72,7 @@ position = [30.0, 30.0]
 def _drive(arena: Arena, data: mujoco.MjData, left: float, right: float) -> None:
     data.ctrl[arena.left_actuators] = left / WHEEL_RADIUS
     data.ctrl[arena.right_actuators] = right / WHEEL_RADIUS
+    arena.wake_commanded(data)
 
 
 def _tilt(arena: Arena, data: mujoco.MjData) -> float:
@@ -79,7 +88,7 @@ def _warnings(data: mujoco.MjData) -> int:
 
 def straight(base: str, physics_hz: float) -> dict[str, float]:
     """Steady speed over the second second against the rim speed; lift and tilt."""
-    arena, data, _ = _world([[0.0, 0.0, 0.0]], base, physics_hz)
+    arena, data, _ = probe_world([[0.0, 0.0, 0.0]], base, physics_hz)
     _drive(arena, data, RIM_SPEED, RIM_SPEED)
     steps = int(physics_hz)
     tilt, lift, speeds = 0.0, 0.0, []
@@ -110,7 +119,7 @@ def straight(base: str, physics_hz: float) -> dict[str, float]:
 
 def slow_start(base: str, physics_hz: float) -> dict[str, float]:
     """Fastest body speed against the rim speed over 1 s from rest at e-puck rim speed."""
-    arena, data, _ = _world([[0.0, 0.0, 0.0]], base, physics_hz)
+    arena, data, _ = probe_world([[0.0, 0.0, 0.0]], base, physics_hz)
     mujoco.mj_step(arena.model, data, int(0.5 * physics_hz))  # settle on the floor
     _drive(arena, data, SLOW_RIM_SPEED, SLOW_RIM_SPEED)
     peak = 0.0
@@ -122,7 +131,7 @@ def slow_start(base: str, physics_hz: float) -> dict[str, float]:
 
 def turn(base: str, physics_hz: float) -> dict[str, float]:
     """Mean yaw rate over the second second against the ideal 2 v / axle; centre drift."""
-    arena, data, _ = _world([[0.0, 0.0, 0.0]], base, physics_hz)
+    arena, data, _ = probe_world([[0.0, 0.0, 0.0]], base, physics_hz)
     _drive(arena, data, -TURN_RIM_SPEED, TURN_RIM_SPEED)
     steps = int(physics_hz)
     mujoco.mj_step(arena.model, data, steps)
@@ -145,7 +154,7 @@ def turn(base: str, physics_hz: float) -> dict[str, float]:
 def crash(base: str, physics_hz: float) -> dict[str, float]:
     """Head-on at full speed, pushing on for 2 s: deepest overlap of the shells, fastest
     speed after the first touch, lift and tilt."""
-    arena, data, _ = _world([[-0.3, 0.0, 0.0], [0.3, 0.0, np.pi]], base, physics_hz)
+    arena, data, _ = probe_world([[-0.3, 0.0, 0.0], [0.3, 0.0, np.pi]], base, physics_hz)
     _drive(arena, data, RIM_SPEED, RIM_SPEED)
     overlap, after_speed, tilt, lift, touched = 0.0, 0.0, 0.0, 0.0, False
     for _ in range(int(2 * physics_hz)):
@@ -172,7 +181,7 @@ def push(base: str, physics_hz: float) -> dict[str, float]:
     """An obstacle at 0.6 m/s hits a robot that holds its wheels still: the robot's travel
     over 2 s, its fastest speed, the deepest overlap with the obstacle, lift and tilt."""
     path = f"[[0.0, -1.0, 0.0], [4.0, {-1.0 + 4 * OBSTACLE_SPEED}, 0.0]]"
-    arena, data, scene = _world([[0.0, 0.0, 0.3]], base, physics_hz, obstacle_path=path)
+    arena, data, scene = probe_world([[0.0, 0.0, 0.3]], base, physics_hz, obstacle_path=path)
     _drive(arena, data, 0.0, 0.0)
     top_speed, overlap, tilt, lift = 0.0, 0.0, 0.0, 0.0
     for _ in range(int(2 * physics_hz)):

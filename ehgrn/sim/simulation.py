@@ -321,7 +321,9 @@ class Simulation:
     def _step_physics(self) -> None:
         """Step the physics over one control period. While a robot could reach an obstacle
         within it, step one physics step at a time and count robot-obstacle contacts after
-        each; otherwise no contact is possible and one call does all the steps."""
+        each; otherwise no contact is possible and one call does all the steps. Sleeping
+        robots commanded to move are woken first (``Arena.wake_commanded``)."""
+        self.arena.wake_commanded(self.data)
         if not len(self.arena.obstacle_geoms) or not self._obstacle_within_reach():
             mujoco.mj_step(self.model, self.data, self.physics_per_control)
             self._obstacle_contacts_now = set()

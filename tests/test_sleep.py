@@ -1,0 +1,95 @@
+"""Sleeping robots (``[physics] sleep``): a robot at rest whose wheels are told to stop drops
+out of the physics, and wakes on a wheel command, a touch by a robot or a moving obstacle."""
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from ehgrn.scene import Physics, parse_scene
+from ehgrn.sim.arena import WHEEL_RADIUS
+from ehgrn.sim.fidelity import probe_world
+from ehgrn.sim.simulation import Simulation
+
+from .conftest import MINIMAL_SCENE
+
+SPEED = 0.3  # m/s rim speed of a driven robot
+
+
+def _asleep(arena, data):
+    return data.tree_asleep[arena.robot_trees] >= 0
+
+
+def _drive(arena, data, robots, speed):
+    data.ctrl[arena.left_actuators[robots]] = speed / WHEEL_RADIUS
+    data.ctrl[arena.right_actuators[robots]] = speed / WHEEL_RADIUS
+    arena.wake_commanded(data)
+
+
+@pytest.mark.parametrize("sleep", [True, False])
+def test_a_robot_at_rest_with_stopped_wheels_sleeps_only_where_allowed(sleep):
+    arena, data, _ = probe_world([[0.0, 0.0, 0.0]], sleep=sleep)
+    mujoco.mj_step(arena.model, data, 80)
+    assert _asleep(arena, data).tolist() == [sleep]
+
+
+def test_a_wheel_command_wakes_a_sleeping_robot_and_it_drives_as_if_it_never_slept():
+    travelled = {}
+    for sleep in (True, False):
+        arena, data, _ = probe_world([[0.0, 0.0, 0.0]], sleep=sleep)
+        mujoco.mj_step(arena.model, data, 80)
+        _drive(arena, data, [0], SPEED)
+        mujoco.mj_step(arena.model, data, 80)
+        assert not _asleep(arena, data).any()
+        travelled[sleep] = arena.poses(data.qpos)[0][0, 0]
+    assert travelled[True] > 0.25
+    assert travelled[True] == pytest.approx(travelled[False], abs=1e-4)
+
+
+def test_a_command_written_without_waking_leaves_the_sleeper_in_place():
+    """Why ``Arena.wake_commanded`` exists: MuJoCo does not wake a tree on a new ctrl."""
+    arena, data, _ = probe_world([[0.0, 0.0, 0.0]])
+    mujoco.mj_step(arena.model, data, 80)
+    data.ctrl[:] = SPEED / WHEEL_RADIUS
+    mujoco.mj_step(arena.model, data, 80)
+    assert abs(arena.poses(data.qpos)[0][0, 0]) < 1e-6
+
+
+def test_a_robot_driving_into_a_sleeper_wakes_and_shoves_it():
+    arena, data, _ = probe_world([[-0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    mujoco.mj_step(arena.model, data, 80)
+    assert _asleep(arena, data).all()
+    _drive(arena, data, [0], SPEED)
+    mujoco.mj_step(arena.model, data, 240)
+    positions, _ = arena.poses(data.qpos)
+    assert positions[1, 0] > 0.1, "the parked robot was pushed along"
+    assert positions[1, 0] - positions[0, 0] > 0.07, "and never passed through"
+
+
+def test_a_moving_obstacle_wakes_and_pushes_a_sleeper():
+    arena, data, scene = probe_world(
+        [[0.0, 0.0, 0.3]], obstacle_path="[[0.0, -1.0, 0.0], [4.0, 1.4, 0.0]]"
+    )
+    mujoco.mj_step(arena.model, data, 20)
+    assert _asleep(arena, data).all()
+    for _ in range(160):
+        data.mocap_pos[arena.obstacle_mocap, :2] = scene.obstacle_positions(data.time)
+        mujoco.mj_step(arena.model, data)
+    positions, _ = arena.poses(data.qpos)
+    assert np.hypot(*positions[0]) > 0.2
+
+
+def test_a_converged_swarm_sleeps_and_ends_where_it_would_awake():
+    finals = {}
+    for sleep in (True, False):
+        scene = dataclasses.replace(
+            parse_scene(MINIMAL_SCENE), duration=12.0, physics=Physics(sleep=sleep)
+        )
+        simulation = Simulation(scene)
+        simulation.run()
+        finals[sleep] = simulation.poses()[0]
+        if sleep:
+            asleep = _asleep(simulation.arena, simulation.data)
+    assert asleep.mean() >= 0.5
+    assert np.abs(finals[True] - finals[False]).max() < 0.01
