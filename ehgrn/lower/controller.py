@@ -17,13 +17,8 @@ from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
 from ehgrn.lower import claims_kernels
-from ehgrn.lower.claims import (
-    UNCLAIMED,
-    NeighbourClaims,
-    SlotBook,
-    SlotIndex,
-    claim_round,
-)
+from ehgrn.lower.claim_memo import ClaimMemo
+from ehgrn.lower.claims import UNCLAIMED, NeighbourClaims, SlotBook, SlotIndex
 from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.drive_kernels import hold_stopped, slot_distances
 from ehgrn.lower.grn import LowerLayerOptions, grn_step
@@ -191,6 +186,7 @@ class SwarmController:
         self._slot_indices: dict[int, SlotIndex] = {}  # by pattern id, built on first use
         self._slot_table_cache: tuple | None = None  # see _slot_table
         self._slot_book_cache: tuple | None = None  # see _slot_book
+        self._claim_memo = ClaimMemo()  # the last claim round (claim_memo.py)
         self._versions_cache: tuple | None = None  # see _versions
         self.pattern_targets: dict[int, list[tuple[int, ...]]] = {}
         self.pattern_leader: dict[int, int] = {}
@@ -594,9 +590,10 @@ class SwarmController:
 
     def _claim_all(self, positions: NDArray, holding: NDArray[np.bool_]) -> None:
         """One claim round over the holders of every pattern copy at once
-        (``claims.claim_round``); a robot left without a claim steers to its nearest slot
-        (Eq. 20) without claiming it, so it stays by the pattern until it learns of a free
-        slot. Holders of a copy without slots keep their state."""
+        (``claims.claim_round``, not recomputed on the last round's inputs: ``ClaimMemo``);
+        a robot left without a claim steers to its nearest slot (Eq. 20) without claiming
+        it, so it stays by the pattern until it learns of a free slot. Holders of a copy
+        without slots keep their state."""
         ids, book = self._slot_book(np.unique(self.pattern_of[holding]))
         if book is None:
             return
@@ -604,7 +601,7 @@ class SwarmController:
         robots, groups, current, previous, steady = claims_kernels.claim_holders(
             holding, self.pattern_of, ids, pattern_before, claim_before, self.claim, self.swap_with
         )
-        result = claim_round(
+        result = self._claim_memo.claim_round(
             positions,
             robots,
             groups,

@@ -1,0 +1,110 @@
+"""``ClaimMemo``: a round on the last round's inputs is answered from memory, any change of
+an input (one bit of one number) recomputes it, and what it returns is the caller's."""
+
+import dataclasses
+
+import numpy as np
+
+from ehgrn.lower import claims
+from ehgrn.lower.claim_memo import ClaimMemo
+
+from .test_claims_kernels import _same, _scenario
+
+
+def _inputs(case: dict) -> tuple:
+    book = claims.SlotBook.of([claims.SlotIndex.of(slots) for slots in case["patterns"]])
+    return (
+        case["positions"],
+        case["robots"],
+        case["groups"],
+        case["current"],
+        book,
+        claims.NeighbourClaims(**case["heard"]),
+        case["previous"],
+        case["steady"],
+        case["verify"],
+    )
+
+
+def test_the_same_inputs_are_answered_from_memory_with_the_rounds_result():
+    rng = np.random.default_rng(7)
+    memo = ClaimMemo()
+    for _ in range(5):
+        inputs = _inputs(_scenario(rng, 30, [12, 8], 8))
+        first = memo.claim_round(*inputs)
+        again = memo.claim_round(*inputs)
+        _same(first, claims.claim_round(*inputs))
+        _same(again, first)
+    assert memo.recalled == 5
+
+
+def _nudged(inputs: tuple, index: int) -> tuple:
+    """``inputs`` with one bit of its ``index``-th input changed (a copy)."""
+    changed = list(inputs)
+    value = inputs[index]
+    if isinstance(value, claims.NeighbourClaims):
+        points = value.points.copy()
+        points[0, 0] = np.nextafter(points[0, 0], np.inf)
+        changed[index] = dataclasses.replace(value, points=points)
+    elif isinstance(value, np.ndarray) and value.dtype == bool:
+        changed[index] = value.copy()
+        changed[index][0] = not value[0]
+    elif isinstance(value, np.ndarray) and value.dtype.kind == "f":
+        changed[index] = value.copy()
+        changed[index][0, 0] = np.nextafter(value[0, 0], np.inf)
+    elif isinstance(value, np.ndarray):
+        changed[index] = value.copy()
+        changed[index][0] += 1
+    elif isinstance(value, float):
+        changed[index] = np.nextafter(value, 0.0)
+    else:  # the slot book: another book of the same slots
+        patterns = zip(value.starts, value.sizes, strict=True)
+        changed[index] = claims.SlotBook.of(
+            [claims.SlotIndex.of(value.slots[start : start + size]) for start, size in patterns]
+        )
+    return tuple(changed)
+
+
+def test_any_changed_input_recomputes_the_round():
+    rng = np.random.default_rng(11)
+    inputs = _inputs(_scenario(rng, 30, [12, 8], 8))
+    inputs = (*inputs[:-1], 1.0)  # a finite verify range
+    for index in range(len(inputs)):
+        memo = ClaimMemo()
+        memo.claim_round(*inputs)
+        changed = _nudged(inputs, index)
+        _same(memo.claim_round(*changed), claims.claim_round(*changed))
+        assert memo.recalled == 0, index
+
+
+def test_minus_zero_is_another_input():
+    rng = np.random.default_rng(3)
+    inputs = list(_inputs(_scenario(rng, 20, [10], 6)))
+    inputs[0] = inputs[0].copy()
+    inputs[0][0, 0] = 0.0
+    memo = ClaimMemo()
+    memo.claim_round(*inputs)
+    inputs[0] = inputs[0].copy()
+    inputs[0][0, 0] = -0.0
+    memo.claim_round(*inputs)
+    assert memo.recalled == 0
+
+
+def test_what_it_returns_is_the_callers_to_change():
+    rng = np.random.default_rng(5)
+    inputs = _inputs(_scenario(rng, 30, [12, 8], 8))
+    memo = ClaimMemo()
+    first = memo.claim_round(*inputs)
+    first.claims[:] = 99
+    first.vacancies[:] = 0.0
+    _same(memo.claim_round(*inputs), claims.claim_round(*inputs))
+
+
+def test_an_input_changed_in_place_after_the_round_is_seen():
+    rng = np.random.default_rng(9)
+    inputs = _inputs(_scenario(rng, 30, [12, 8], 8))
+    memo = ClaimMemo()
+    memo.claim_round(*inputs)
+    inputs[3][0] += 1  # the caller's current claims, changed in place
+    _same(memo.claim_round(*inputs), claims.claim_round(*inputs))
+    assert memo.recalled == 0
