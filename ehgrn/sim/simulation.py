@@ -28,6 +28,7 @@ from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build
 from ehgrn.sim.radio import Radio, latency_rounds
 from ehgrn.sim.sensors import Estimate, Sensors
 from ehgrn.sim.simulation_kernels import closest_approach, physics_checks, robot_contacts
+from ehgrn.sim.swarm_index import SwarmIndex
 from ehgrn.sim.targets import TargetMotion
 from ehgrn.upper.genome import Genome, resolve_genome
 from ehgrn.upper.options import UpperLayerOptions
@@ -172,6 +173,7 @@ class Simulation:
         mujoco.mj_forward(self.model, self.data)
         self._contacts_now: set[tuple[int, int]] = set()
         self._obstacle_contacts_now: set[tuple[int, int]] = set()
+        self._swarm_index = SwarmIndex()  # the KD-tree of the control step (swarm_index.py)
         self._reset_window()
 
     def _reset_window(self) -> None:
@@ -255,7 +257,11 @@ class Simulation:
         return self._sense(round_index, positions, headings, cKDTree(positions))
 
     def _sense(
-        self, round_index: int, positions: NDArray, headings: NDArray, tree: cKDTree
+        self,
+        round_index: int,
+        positions: NDArray,
+        headings: NDArray,
+        tree: cKDTree | SwarmIndex,
     ) -> Sensing:
         """``sense`` on the true poses now and a KD-tree over all robots' positions (the
         control step shares it with the radio)."""
@@ -294,7 +300,7 @@ class Simulation:
     def control_step(self, index: int) -> None:
         self._apply_failures()
         positions, headings = self.poses()  # the truth until the physics steps
-        tree = cKDTree(positions)
+        tree = self._swarm_index.update(positions)
         sensing = self._sense(index, positions, headings, tree)
         if index % self.controls_per_upper == 0:
             self.controller.update_patterns(sensing)
