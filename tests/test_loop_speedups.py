@@ -127,10 +127,22 @@ def test_sigmoid_in_one_buffer_gives_the_plain_formula_bit_for_bit():
         (field.astype(np.float32), 0.3, 2.0),
         (0.2, 0.5, 3.0),
     ]:
-        plain = 0.5 * (1.0 + np.tanh(0.5 * (slope * (np.asarray(x) - np.asarray(theta)))))
+        plain = 1.0 / (1.0 + np.exp(-(slope * (np.asarray(x) - np.asarray(theta)))))
         fast = sigmoid(x, theta, slope)
         assert np.asarray(fast).dtype == plain.dtype
         assert np.array_equal(fast, plain)
+        tanh_form = 0.5 * (1.0 + np.tanh(0.5 * (slope * (np.asarray(x) - np.asarray(theta)))))
+        np.testing.assert_allclose(
+            fast, tanh_form, rtol=0, atol=1e-6 if plain.dtype == np.float32 else 1e-15
+        )
+
+
+@pytest.mark.filterwarnings("error")
+def test_sigmoid_saturates_far_out_without_overflow_warnings():
+    x = np.array([-1e308, -800.0, 0.0, 800.0, 1e308, np.inf, -np.inf])
+    assert sigmoid(x, 0.0, 2.0).tolist() == [0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 0.0]
+    assert sigmoid(-800.0, 0.0, 2.0) == 0.0
+    assert np.isnan(sigmoid(np.array([np.nan]), 0.0, 2.0)[0])
 
 
 def test_the_shared_kd_tree_gives_the_radio_the_same_links_in_the_same_order():

@@ -105,13 +105,19 @@ def morphogen_steady(
     )
 
 
+def _exp(exponents: FloatArray) -> FloatArray:
+    """``exp`` of ``exponents`` in place (inf beyond the float range: a sigmoid of 0)."""
+    with np.errstate(over="ignore"):
+        return np.exp(exponents, out=exponents)
+
+
 class TargetTerms:
     """What the settled field of one genome (AND/OR gates) takes from the target protein p1
-    (C,) alone: the tanh values of the regulations of g1..g3's internal genes by p1, and,
-    once asked for a second time, the field where no obstacle protein reaches (M with
-    p2 = 0 in every cell). A field then computes only the cells whose obstacle regulations'
-    tanh arguments differ from those at p2 = 0 and takes the rest from that field: the same
-    operations on the same values give the same bits."""
+    (C,) alone: the exponentials (``morphogen_kernels``) of the regulations of g1..g3's
+    internal genes by p1, and, once asked for a second time, the field where no obstacle
+    protein reaches (M with p2 = 0 in every cell). A field then computes only the cells
+    whose obstacle regulations' exponents differ from those at p2 = 0 and takes the rest
+    from that field: the same operations on the same values give the same bits."""
 
     def __init__(
         self,
@@ -133,7 +139,7 @@ class TargetTerms:
         self.morphogen = (float(theta[12]), bool(logic[3] == Logic.OR))
         target_protein = np.asarray(target_protein, dtype=float)
         self.cells = target_protein.size
-        self.target_hyperbolic = np.tanh(
+        self.target_exponentials = _exp(
             kernels.regulation_arguments(
                 target_protein,
                 np.arange(self.cells),
@@ -148,7 +154,7 @@ class TargetTerms:
         self._free_field: FloatArray | None = None
 
     def obstacle_arguments(self, obstacle_protein: FloatArray, cells: NDArray) -> FloatArray:
-        """tanh arguments (3, len(cells)) of the internal genes' regulations by p2 (C,)."""
+        """Exponents (3, len(cells)) of the internal genes' regulations by p2 (C,)."""
         return kernels.regulation_arguments(obstacle_protein, cells, *self.obstacle, self.slope)
 
     def free_field(self) -> FloatArray | None:
@@ -156,24 +162,21 @@ class TargetTerms:
         field would pay for it and not use it)."""
         self.uses += 1
         if self._free_field is None and self.uses > 1:
-            free = np.repeat(np.tanh(self.free_arguments)[:, None], self.cells, axis=1)
+            free = np.repeat(_exp(self.free_arguments.copy())[:, None], self.cells, axis=1)
             self._free_field = np.empty(self.cells)
             self.settle(np.arange(self.cells), free, self._free_field)
             self._free_field.flags.writeable = False
         return self._free_field
 
-    def settle(self, cells: NDArray, obstacle_hyperbolic: FloatArray, out: FloatArray) -> None:
-        """Write M to ``out`` (C,) at ``cells`` from the tanh values (3, len(cells)) of the
+    def settle(self, cells: NDArray, obstacle_exponentials: FloatArray, out: FloatArray) -> None:
+        """Write M to ``out`` (C,) at ``cells`` from the exponentials (3, len(cells)) of the
         obstacle's internal genes (Eqs. 4-5, 9-11)."""
         gates = kernels.gate_arguments(
-            self.target_hyperbolic, cells, obstacle_hyperbolic, *self.gates, self.slope
+            self.target_exponentials, cells, obstacle_exponentials, *self.gates, self.slope
         )
-        np.tanh(gates, out=gates)
-        feedback = kernels.feedback_arguments(gates, *self.feedback, self.slope)
-        np.tanh(feedback, out=feedback)
-        morphogen = kernels.morphogen_argument(feedback, *self.morphogen, self.slope)
-        np.tanh(morphogen, out=morphogen)
-        kernels.finish_sigmoid(morphogen, cells, out)
+        feedback = kernels.feedback_arguments(_exp(gates), *self.feedback, self.slope)
+        morphogen = kernels.morphogen_argument(_exp(feedback), *self.morphogen, self.slope)
+        kernels.finish_sigmoid(_exp(morphogen), cells, out)
 
 
 def morphogen_settled(obstacle_protein: FloatArray, terms: TargetTerms) -> FloatArray:
@@ -191,7 +194,7 @@ def morphogen_settled(obstacle_protein: FloatArray, terms: TargetTerms) -> Float
         morphogen = free.copy()
     if len(cells):
         arguments = terms.obstacle_arguments(obstacle_protein, cells)
-        terms.settle(cells, np.tanh(arguments, out=arguments), morphogen)
+        terms.settle(cells, _exp(arguments), morphogen)
     return morphogen
 
 

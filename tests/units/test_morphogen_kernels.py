@@ -17,9 +17,13 @@ from ehgrn.upper.proteins import Grid, protein_on_grid
 
 
 def _same(new, old):
-    """Equal bit for bit (NaNs included)."""
+    """Equal bit for bit, NaN where the other is NaN (a NaN's sign bit after a negation and
+    an exponential is the implementation's choice: IEEE 754 leaves it open)."""
     new, old = np.asarray(new), np.asarray(old)
-    return new.shape == old.shape and np.array_equal(new.view(np.int64), old.view(np.int64))
+    if new.shape != old.shape or not np.array_equal(np.isnan(new), np.isnan(old)):
+        return False
+    numbers = ~np.isnan(new)
+    return np.array_equal(new[numbers].view(np.int64), old[numbers].view(np.int64))
 
 
 def _protein(rng, cells):
@@ -43,7 +47,7 @@ SLOPES = (6.0, 0.3, 40.0)
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_the_regulation_arguments_are_those_motifs_regulate_takes_the_tanh_of(seed):
+def test_the_regulation_arguments_are_those_motifs_regulate_takes_the_exp_of(seed):
     rng = np.random.default_rng(seed)
     protein = _protein(rng, 500)
     protein[:3] = np.nan
@@ -55,10 +59,10 @@ def test_the_regulation_arguments_are_those_motifs_regulate_takes_the_tanh_of(se
     arguments = kernels.regulation_arguments(
         protein, cells, thresholds, 1.0 - 2.0 * regulation, slope
     )
-    hyperbolic = np.tanh(arguments)
+    exponentials = np.exp(arguments)
     for j in range(3):
         old = motifs.regulate(protein[cells], thresholds[j : j + 1], regulation[j : j + 1], slope)
-        assert _same((hyperbolic[j] + 1.0) * 0.5, old)
+        assert _same(1.0 / (exponentials[j] + 1.0), old)
 
 
 def test_the_kernels_take_empty_fields():
@@ -94,32 +98,32 @@ def test_the_gate_feedback_and_morphogen_steps_are_the_motifs(seed):
     rng = np.random.default_rng(seed)
     slope = SLOPES[seed % 3]
     count = 300
-    target = np.tanh(rng.normal(0.0, 2.0, (3, count + 50)))
+    target = np.exp(rng.normal(0.0, 2.0, (3, count + 50)))
     target[0, :2] = np.nan
     cells = rng.permutation(count + 50)[:count]
-    obstacle = np.tanh(rng.normal(0.0, 2.0, (3, count)))
+    obstacle = np.exp(rng.normal(0.0, 2.0, (3, count)))
     thresholds, logic = rng.uniform(0.0, 2.0, 3), rng.integers(0, 2, 3)
-    gates = np.tanh(
+    gates = np.exp(
         kernels.gate_arguments(target, cells, obstacle, thresholds, logic == Logic.OR, slope)
     )
     for j in range(3):
         old = motifs.combine(
-            (target[j, cells] + 1.0) * 0.5,
-            (obstacle[j] + 1.0) * 0.5,
+            1.0 / (target[j, cells] + 1.0),
+            1.0 / (obstacle[j] + 1.0),
             thresholds[j : j + 1],
             logic[j : j + 1],
             slope,
         )
-        assert _same((gates[j] + 1.0) * 0.5, old)
+        assert _same(1.0 / (gates[j] + 1.0), old)
     feedback_thresholds, feedback_regulation = rng.uniform(0.0, 1.0, 3), rng.integers(0, 2, 3)
-    feedback = np.tanh(
+    feedback = np.exp(
         kernels.feedback_arguments(
             gates, feedback_thresholds, 1.0 - 2.0 * feedback_regulation, slope
         )
     )
     regulated = [
         motifs.regulate(
-            (gates[j] + 1.0) * 0.5,
+            1.0 / (gates[j] + 1.0),
             feedback_thresholds[j : j + 1],
             feedback_regulation[j : j + 1],
             slope,
@@ -127,11 +131,11 @@ def test_the_gate_feedback_and_morphogen_steps_are_the_motifs(seed):
         for j in range(3)
     ]
     for j in range(3):
-        assert _same((feedback[j] + 1.0) * 0.5, regulated[j])
+        assert _same(1.0 / (feedback[j] + 1.0), regulated[j])
     for use_or in (False, True):
         argument = kernels.morphogen_argument(feedback, 1.2, use_or, slope)
         out = np.full(count + 50, -1.0)
-        kernels.finish_sigmoid(np.tanh(argument), cells, out)
+        kernels.finish_sigmoid(np.exp(argument), cells, out)
         combined = sum(regulated[1:], regulated[0]) if use_or else np.prod(regulated, axis=0)
         assert _same(out[cells], motifs.sigmoid(combined, 1.2, slope))
         assert np.all(np.delete(out, cells) == -1.0)
