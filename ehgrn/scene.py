@@ -155,7 +155,7 @@ class Physics:
     sleep: bool = option(
         True,
         "let a robot at rest whose wheels are commanded to stop sleep (MuJoCo's sleeping "
-        "islands); a wheel command, a touch or a moving obstacle wakes it",
+        "islands); a wheel command or a touch by a robot or an obstacle wakes it",
     )
 
 

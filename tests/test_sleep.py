@@ -24,7 +24,7 @@ def _asleep(arena, data):
 def _drive(arena, data, robots, speed):
     data.ctrl[arena.left_actuators[robots]] = speed / WHEEL_RADIUS
     data.ctrl[arena.right_actuators[robots]] = speed / WHEEL_RADIUS
-    arena.wake_commanded(data)
+    arena.keep_commanded_awake(data)
 
 
 @pytest.mark.parametrize("sleep", [True, False])
@@ -48,7 +48,7 @@ def test_a_wheel_command_wakes_a_sleeping_robot_and_it_drives_as_if_it_never_sle
 
 
 def test_a_command_written_without_waking_leaves_the_sleeper_in_place():
-    """Why ``Arena.wake_commanded`` exists: MuJoCo does not wake a tree on a new ctrl."""
+    """Why ``Arena.keep_commanded_awake`` exists: MuJoCo does not wake a tree on a new ctrl."""
     arena, data, _ = probe_world([[0.0, 0.0, 0.0]])
     mujoco.mj_step(arena.model, data, 80)
     data.ctrl[:] = SPEED / WHEEL_RADIUS
@@ -93,3 +93,34 @@ def test_a_converged_swarm_sleeps_and_ends_where_it_would_awake():
             asleep = _asleep(simulation.arena, simulation.data)
     assert asleep.mean() >= 0.5
     assert np.abs(finals[True] - finals[False]).max() < 0.01
+
+
+def test_a_robot_commanded_to_creep_below_the_sleep_tolerance_stays_awake():
+    """MuJoCo would put it to sleep (its velocity is under 1 mm/s): the command keeps it up."""
+    for kept_awake in (True, False):
+        arena, data, _ = probe_world([[0.0, 0.0, 0.0]])
+        mujoco.mj_step(arena.model, data, 80)
+        data.ctrl[:] = 0.0002 / WHEEL_RADIUS  # 0.2 mm/s
+        if kept_awake:
+            arena.keep_commanded_awake(data)
+        for _ in range(80):
+            mujoco.mj_step(arena.model, data)
+        assert _asleep(arena, data)[0] != kept_awake
+    assert arena.poses(data.qpos)[0][0, 0] == 0.0  # the sleeper never moved
+
+
+def test_the_simulation_wakes_a_sleeping_robot_its_controller_commands():
+    scene = dataclasses.replace(parse_scene(MINIMAL_SCENE), duration=12.0)
+    simulation = Simulation(scene)
+    simulation.run()
+    asleep = np.flatnonzero(_asleep(simulation.arena, simulation.data))
+    assert len(asleep)
+    robot = int(asleep[0])
+    before = simulation.poses()[0][robot].copy()
+    count = scene.robot_count
+    speed = np.zeros(count)
+    speed[robot] = 3.0  # rad/s on both wheels
+    simulation.controller.control_step = lambda sensing: (speed, speed)
+    for index in range(240, 250):
+        simulation.control_step(index)
+    assert np.hypot(*(simulation.poses()[0][robot] - before)) > 0.02

@@ -140,7 +140,7 @@ def measure(scene: Scene) -> dict:
     started, cpu_started = time.perf_counter(), time.process_time()
     for ctrl in commands:
         data.ctrl[:] = ctrl
-        simulation.arena.wake_commanded(data)
+        simulation.arena.keep_commanded_awake(data)
         mujoco.mj_step(model, data, substeps)
     bare = time.perf_counter() - started
     cpu_bare = time.process_time() - cpu_started

@@ -21,7 +21,9 @@ from ehgrn.sim.simulation import Simulation
 SLEEP = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
 
 
-def replay(simulation: Simulation, commands: list[np.ndarray], sleep: bool):
+def replay(
+    simulation: Simulation, commands: list[np.ndarray], sleep: bool
+) -> tuple[list[float], np.ndarray]:
     """CPU seconds of each half of the replay, and the final joint positions."""
     model, data, arena = simulation.model, simulation.data, simulation.arena
     model.opt.enableflags = (
@@ -33,9 +35,9 @@ def replay(simulation: Simulation, commands: list[np.ndarray], sleep: bool):
     for index, ctrl in enumerate(commands):
         started = time.process_time()
         data.ctrl[:] = ctrl
-        arena.wake_commanded(data)
+        arena.keep_commanded_awake(data)
         mujoco.mj_step(model, data, simulation.physics_per_control)
-        halves[index >= half] += time.process_time() - started
+        halves[int(index >= half)] += time.process_time() - started
     return halves, data.qpos.copy()
 
 

@@ -44,12 +44,12 @@ positions = [{rows}]
 position = [0.0, -30.0]
 """)
     scene = dataclasses.replace(
-        scene, physics=Physics(base=base), rates=dataclasses.replace(Rates(), physics=physics_hz)
+        scene,
+        physics=Physics(base=base, sleep=sleep),
+        rates=dataclasses.replace(Rates(), physics=physics_hz),
     )
     arena = build_arena(scene, np.asarray(scene.positions))
     model = arena.model
-    if sleep:
-        model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, arena.spawn_key)
     rng = np.random.default_rng(0)
@@ -59,6 +59,7 @@ position = [0.0, -30.0]
     for index in range(int(seconds * 20)):
         # half the swarm stands still in the second half: what sleeping can save
         data.ctrl[:] = rng.uniform(low, high) * (0.3 if index < seconds * 10 else 0.0)
+        arena.keep_commanded_awake(data)
         mujoco.mj_step(model, data, substeps)
     return (time.perf_counter() - started) / (robots * seconds) * 1e6
 

@@ -29,6 +29,7 @@ def _same_bits(first: object, second: object) -> bool:
 
 
 def _copied(value: object) -> object:
+    """An array's copy, anything else itself."""
     return value.copy() if isinstance(value, np.ndarray) else value
 
 
@@ -36,7 +37,7 @@ def _copied(value: object) -> object:
 class ClaimMemo:
     """``claim_round`` that remembers its last inputs (copied) and result."""
 
-    inputs: tuple = ()
+    inputs: tuple[object, ...] = ()
     result: ClaimRound | None = None
     recalled: int = 0  # rounds answered from memory
 
@@ -73,4 +74,5 @@ class ClaimMemo:
 
 
 def _copied_round(result: ClaimRound) -> ClaimRound:
+    """``result`` with copies of its arrays."""
     return ClaimRound(*(_copied(getattr(result, field.name)) for field in fields(ClaimRound)))

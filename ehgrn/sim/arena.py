@@ -79,18 +79,19 @@ class Arena:
         two base dofs in both bases (a free joint's linear velocity is in the world frame)."""
         return qvel[self._velocity_rows]
 
-    def wake_commanded(self, data: mujoco.MjData) -> None:
-        """Wake every sleeping robot whose wheels are commanded to turn.
+    def keep_commanded_awake(self, data: mujoco.MjData) -> None:
+        """Keep every robot whose wheels are commanded to turn awake, and wake it if asleep.
 
-        MuJoCo wakes a sleeping tree on a touch by an awake tree or a mocap body, but not on a
-        change of ``ctrl`` (its waking happens before actuation). Writing -0.0 into a sleeping
-        tree's velocity is the documented manual wake: the velocity is exactly zero already,
-        and the bytewise check sees the sign bit. Call before ``mj_step`` after setting ctrl.
+        MuJoCo never lets a tree sleep while its applied forces are nonzero bytes, and wakes a
+        sleeping one that has them (``treeCanSleep``), but it ignores ``ctrl`` (its waking
+        happens before actuation). So each commanded robot gets -0.0 as the applied force on
+        its first base dof: not zero bytes (the sign bit), and adding it changes no force
+        (x + -0.0 = x). The others get +0.0 and may sleep once at rest. Call after setting
+        ``ctrl`` and before ``mj_step``.
         """
         ctrl = data.ctrl
         commanded = (ctrl[self.left_actuators] != 0) | (ctrl[self.right_actuators] != 0)
-        waking = commanded & (data.tree_asleep[self.robot_trees] >= 0)
-        data.qvel[self.robot_qvel[waking]] = -0.0
+        data.qfrc_applied[self.robot_qvel] = np.where(commanded, -0.0, 0.0)
 
     def set_poses(self, qpos: NDArray, positions: NDArray, headings: NDArray) -> None:
         """Write planar poses into ``qpos`` (on the floor, upright)."""
@@ -212,7 +213,7 @@ def _with_robots(spec: mujoco.MjSpec, robot: mujoco.MjSpec, count: int, base: st
         for element in copy.iter():
             if "name" in element.attrib:
                 element.set("name", prefix + element.get("name"))
-        copy.set("sleep", "allowed")  # actuated trees never sleep by default: see wake_commanded
+        copy.set("sleep", "allowed")  # MuJoCo's default: an actuated tree never sleeps
         for position, joint in enumerate(_base_joints(prefix + "root", base)):
             copy.insert(position, joint)
         robots.append(copy)

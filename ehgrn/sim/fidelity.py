@@ -72,7 +72,7 @@ position = [30.0, 30.0]
 def _drive(arena: Arena, data: mujoco.MjData, left: float, right: float) -> None:
     data.ctrl[arena.left_actuators] = left / WHEEL_RADIUS
     data.ctrl[arena.right_actuators] = right / WHEEL_RADIUS
-    arena.wake_commanded(data)
+    arena.keep_commanded_awake(data)
 
 
 def _tilt(arena: Arena, data: mujoco.MjData) -> float:

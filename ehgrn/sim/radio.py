@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from ehgrn.lower.messages import GatheredFields, Inbox, KnownSightings
+from ehgrn.sim.swarm_index import SwarmIndex
 
 
 @dataclass
@@ -58,7 +59,7 @@ class Radio:
         self,
         positions: NDArray,
         active: NDArray[np.bool_],
-        all_robots: cKDTree | None = None,
+        all_robots: cKDTree | SwarmIndex | None = None,
     ) -> tuple[NDArray, NDArray]:
         """Directed links (senders, receivers) between working robots within range.
 
@@ -80,7 +81,7 @@ class Radio:
         positions: NDArray,
         active: NDArray[np.bool_],
         outbox: dict[str, NDArray],
-        all_robots: cKDTree | None = None,
+        all_robots: cKDTree | SwarmIndex | None = None,
     ) -> None:
         """Every working robot sends its outbox row in round ``round_index``; ``positions``
         are the true ones (the physics decides who hears whom); ``all_robots`` as in

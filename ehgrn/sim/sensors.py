@@ -21,6 +21,7 @@ from scipy.spatial import cKDTree
 from ehgrn.lower.messages import Detections
 from ehgrn.scene import Noise
 from ehgrn.sim.sensors_kernels import hit_sightings, pair_sightings
+from ehgrn.sim.swarm_index import SwarmIndex
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class Sensors:
 
     def detect(
         self,
-        tree: cKDTree,
+        tree: cKDTree | SwarmIndex,
         positions: NDArray,
         headings: NDArray,
         estimate: Estimate,
@@ -82,7 +83,7 @@ class Sensors:
 
     def detect_groups(
         self,
-        tree: cKDTree,
+        tree: cKDTree | SwarmIndex,
         positions: NDArray,
         headings: NDArray,
         estimate: Estimate,
@@ -124,7 +125,7 @@ class Sensors:
 
     def neighbours(
         self,
-        tree: cKDTree,
+        tree: cKDTree | SwarmIndex,
         positions: NDArray,
         headings: NDArray,
         estimate: Estimate,

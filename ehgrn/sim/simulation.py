@@ -327,9 +327,9 @@ class Simulation:
     def _step_physics(self) -> None:
         """Step the physics over one control period. While a robot could reach an obstacle
         within it, step one physics step at a time and count robot-obstacle contacts after
-        each; otherwise no contact is possible and one call does all the steps. Sleeping
-        robots commanded to move are woken first (``Arena.wake_commanded``)."""
-        self.arena.wake_commanded(self.data)
+        each; otherwise no contact is possible and one call does all the steps. Robots
+        commanded to move are kept awake first (``Arena.keep_commanded_awake``)."""
+        self.arena.keep_commanded_awake(self.data)
         if not len(self.arena.obstacle_geoms) or not self._obstacle_within_reach():
             mujoco.mj_step(self.model, self.data, self.physics_per_control)
             self._obstacle_contacts_now = set()
@@ -425,6 +425,9 @@ class Simulation:
         low = np.minimum(first[touching], second[touching]).tolist()
         high = np.maximum(first[touching], second[touching]).tolist()
         pairs = set(zip(low, high, strict=True))
+        asleep = self.data.tree_asleep[self.arena.robot_trees] >= 0
+        # MuJoCo skips the contact of two robots asleep against each other: the same touch
+        pairs |= {pair for pair in self._contacts_now if asleep[pair[0]] and asleep[pair[1]]}
         self._new_contacts += len(pairs - self._contacts_now)
         self._contacts_now = pairs
         if len(self.arena.obstacle_geoms):

@@ -34,9 +34,9 @@ def sigmoid(x: ArrayLike, theta: ArrayLike, slope: float) -> FloatArray:
     exponential beyond the float range is inf, and the sigmoid 0).
 
     Computed in one buffer: the difference times ``slope``, negated, its exponential, plus
-    one, inverted (the operations of ``morphogen_kernels`` in the same order). numpy's exp
-    costs a quarter of its tanh on this machine's AVX2 (8 against 36 ns per value), so the
-    form ``0.5 (1 + tanh(slope (x - theta) / 2))`` is not used."""
+    one, inverted (the operations of ``morphogen_kernels`` in the same order). Not as
+    ``0.5 (1 + tanh(slope (x - theta) / 2))``: numpy's exp is far cheaper than its tanh
+    (docs/model.md, "Loop overhead, fifth pass")."""
     argument = np.asarray(x) - np.asarray(theta)
     with np.errstate(over="ignore"):
         if not isinstance(argument, np.ndarray) or argument.dtype != np.float64 or np.ndim(slope):
