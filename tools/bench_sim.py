@@ -112,6 +112,23 @@ def warm_up() -> None:
     Simulation(replace(_case("fig4", 20, 1.0), duration=1.0)).run()
 
 
+def restart(simulation: Simulation) -> None:
+    """Put ``simulation``'s physics back at its start poses, for a bare replay."""
+    mujoco.mj_resetDataKeyframe(simulation.model, simulation.data, simulation.arena.spawn_key)
+    mujoco.mj_forward(simulation.model, simulation.data)
+
+
+def replay(simulation: Simulation, commands: list[np.ndarray]) -> None:
+    """Bare ``mj_step``: one control period per wheel command of ``commands``, from where
+    the physics stands (the arena keeps commanded robots awake, as the loop does)."""
+    model, data = simulation.model, simulation.data
+    substeps = simulation.physics_per_control
+    for ctrl in commands:
+        data.ctrl[:] = ctrl
+        simulation.arena.keep_commanded_awake(data)
+        mujoco.mj_step(model, data, substeps)
+
+
 def measure(scene: Scene) -> dict:
     """Full loop and bare replay of one scene, in this process."""
     simulation = Simulation(scene)
@@ -133,15 +150,9 @@ def measure(scene: Scene) -> dict:
     cpu_started = time.process_time()
     full = simulation.run().wall_time
     cpu_full = time.process_time() - cpu_started
-    model, data = simulation.model, simulation.data
-    mujoco.mj_resetDataKeyframe(model, data, simulation.arena.spawn_key)
-    mujoco.mj_forward(model, data)
-    substeps = simulation.physics_per_control
+    restart(simulation)
     started, cpu_started = time.perf_counter(), time.process_time()
-    for ctrl in commands:
-        data.ctrl[:] = ctrl
-        simulation.arena.keep_commanded_awake(data)
-        mujoco.mj_step(model, data, substeps)
+    replay(simulation, commands)
     bare = time.perf_counter() - started
     cpu_bare = time.process_time() - cpu_started
     seconds = simulation.time

@@ -14,31 +14,28 @@ import time
 
 import mujoco
 import numpy as np
-from bench_sim import swarms_scene
+from bench_sim import replay, restart, swarms_scene
 
 from ehgrn.sim.simulation import Simulation
 
 SLEEP = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
 
 
-def replay(
+def halves(
     simulation: Simulation, commands: list[np.ndarray], sleep: bool
 ) -> tuple[list[float], np.ndarray]:
-    """CPU seconds of each half of the replay, and the final joint positions."""
-    model, data, arena = simulation.model, simulation.data, simulation.arena
+    """CPU seconds of each half of a bare replay, and the final joint positions."""
+    model = simulation.model
     model.opt.enableflags = (
         (model.opt.enableflags | SLEEP) if sleep else (model.opt.enableflags & ~SLEEP)
     )
-    mujoco.mj_resetDataKeyframe(model, data, arena.spawn_key)
-    mujoco.mj_forward(model, data)
-    halves, half = [0.0, 0.0], len(commands) // 2
-    for index, ctrl in enumerate(commands):
+    restart(simulation)
+    times, half = [], len(commands) // 2
+    for part in (commands[:half], commands[half:]):
         started = time.process_time()
-        data.ctrl[:] = ctrl
-        arena.keep_commanded_awake(data)
-        mujoco.mj_step(model, data, simulation.physics_per_control)
-        halves[int(index >= half)] += time.process_time() - started
-    return halves, data.qpos.copy()
+        replay(simulation, part)
+        times.append(time.process_time() - started)
+    return times, simulation.data.qpos.copy()
 
 
 def main() -> None:
@@ -62,8 +59,8 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|")
     for round_index in range(arguments.rounds):
-        awake, awake_end = replay(simulation, commands, sleep=False)
-        asleep, asleep_end = replay(simulation, commands, sleep=True)
+        awake, awake_end = halves(simulation, commands, sleep=False)
+        asleep, asleep_end = halves(simulation, commands, sleep=True)
         apart = float(np.abs(asleep_end - awake_end).max())
         print(
             f"| {round_index + 1} | {awake[0]:.2f} | {awake[1]:.2f} | {asleep[0]:.2f} | "

@@ -58,19 +58,16 @@ class ClaimMemo:
         heard_fields = tuple(getattr(heard, field.name) for field in fields(heard))
         inputs = (positions, robots, groups, current, book, previous, steady, verify)
         inputs += heard_fields
-        if (
-            self.result is not None
-            and len(inputs) == len(self.inputs)
-            and all(_same_bits(a, b) for a, b in zip(inputs, self.inputs, strict=True))
+        if self.result is not None and all(
+            _same_bits(a, b) for a, b in zip(inputs, self.inputs, strict=True)
         ):
             self.recalled += 1
-        else:
-            result = claim_round(
-                positions, robots, groups, current, book, heard, previous, steady, verify
-            )
-            self.result = _copied_round(result)
-            self.inputs = tuple(_copied(value) for value in inputs)
-        return _copied_round(self.result)
+            return _copied_round(self.result)
+        result = claim_round(
+            positions, robots, groups, current, book, heard, previous, steady, verify
+        )
+        self.result, self.inputs = _copied_round(result), tuple(_copied(value) for value in inputs)
+        return result
 
 
 def _copied_round(result: ClaimRound) -> ClaimRound:

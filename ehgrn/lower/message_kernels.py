@@ -92,6 +92,21 @@ def election_round(
     parent[:] = best_parent
 
 
+@numba.njit(cache=True, inline="always")
+def _stable_by(robots, edges, count):
+    """``edges`` in a stable order by ``robots[edge]`` (ids 0..count-1): a counting sort."""
+    tally = np.zeros(count + 1, dtype=np.int64)
+    for edge in edges:
+        tally[robots[edge] + 1] += 1
+    for robot in range(count):
+        tally[robot + 1] += tally[robot]
+    ordered = np.empty(len(edges), dtype=np.int64)
+    for edge in edges:
+        ordered[tally[robots[edge]]] = edge
+        tally[robots[edge]] += 1
+    return ordered
+
+
 @numba.njit(cache=True)
 def memory_plan(
     receivers,
@@ -115,25 +130,7 @@ def memory_plan(
     edge and every remembered entry); returns how many entries there are."""
     edges = len(receivers)
     # stable sort of the edges by (receiver, sender): by sender, then by receiver
-    tally = np.zeros(count + 1, dtype=np.int64)
-    for edge in range(edges):
-        tally[senders[edge] + 1] += 1
-    for robot in range(count):
-        tally[robot + 1] += tally[robot]
-    by_sender = np.empty(edges, dtype=np.int64)
-    for edge in range(edges):
-        by_sender[tally[senders[edge]]] = edge
-        tally[senders[edge]] += 1
-    tally[:] = 0
-    for edge in range(edges):
-        tally[receivers[edge] + 1] += 1
-    for robot in range(count):
-        tally[robot + 1] += tally[robot]
-    order = np.empty(edges, dtype=np.int64)
-    for position in range(edges):
-        edge = by_sender[position]
-        order[tally[receivers[edge]]] = edge
-        tally[receivers[edge]] += 1
+    order = _stable_by(receivers, _stable_by(senders, np.arange(edges), count), count)
     kept, position, old = 0, 0, 0
     new_key, old_key = np.int64(0), np.int64(0)
     while position < edges or old < len(old_receivers):

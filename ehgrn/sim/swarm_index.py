@@ -23,8 +23,8 @@ class SwarmIndex:
 
     def update(self, positions: NDArray) -> SwarmIndex:
         """Index ``positions``; returns itself."""
-        key = np.ascontiguousarray(positions).tobytes()
-        if key != self._positions or self.tree is None:
+        key = positions.tobytes()
+        if key != self._positions:
             self._positions, self.tree = key, cKDTree(positions)
             self._pairs, self._balls = {}, {}
         return self
