@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import math
 import tomllib
+from bisect import bisect_right
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +32,40 @@ class Trajectory:
         """Position (m) at ``time`` (s); the ends hold before the first and after the last time."""
         if len(self.times) == 1:
             return self.points[0]
-        return np.array([np.interp(time, self.times, self.points[:, axis]) for axis in (0, 1)])
+        return np.array(self.coordinates_at(time))
+
+    def coordinates_at(self, time: float) -> tuple[float, float]:
+        """``at`` as two floats: ``np.interp`` per axis, bit for bit (its formula and its
+        cases), without an array per call (the simulation asks for it every control step)."""
+        times, points = self._vertices
+        time = float(time)
+        if time >= times[-1]:
+            return points[-1]
+        if time <= times[0]:
+            return points[0]
+        index = bisect_right(times, time) - 1
+        if times[index] == time:
+            return points[index]
+        before, after = points[index], points[index + 1]
+        return (
+            _interpolated(time, times[index], times[index + 1], before[0], after[0]),
+            _interpolated(time, times[index], times[index + 1], before[1], after[1]),
+        )
+
+    @cached_property
+    def _vertices(self) -> tuple[list[float], list[tuple[float, float]]]:
+        return self.times.tolist(), [tuple(point) for point in self.points.tolist()]
+
+
+def _interpolated(time: float, start: float, end: float, first: float, last: float) -> float:
+    """numpy's interpolation between two vertices (its NaN fallbacks included)."""
+    slope = (last - first) / (end - start)
+    value = slope * (time - start) + first
+    if math.isnan(value):
+        value = slope * (time - end) + last
+        if math.isnan(value) and first == last:
+            value = first
+    return value
 
 
 @dataclass(frozen=True)
@@ -216,7 +250,7 @@ def _static_positions(trajectories: tuple[Trajectory, ...]) -> NDArray:
 def _positions(trajectories: tuple[Trajectory, ...], time: float) -> NDArray:
     if all(len(t.times) == 1 for t in trajectories):
         return _static_positions(trajectories)
-    return np.array([t.at(time) for t in trajectories], dtype=float).reshape(-1, 2)
+    return np.array([t.coordinates_at(time) for t in trajectories], dtype=float).reshape(-1, 2)
 
 
 class _Fields:

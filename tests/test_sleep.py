@@ -124,3 +124,60 @@ def test_the_simulation_wakes_a_sleeping_robot_its_controller_commands():
     for index in range(240, 250):
         simulation.control_step(index)
     assert np.hypot(*(simulation.poses()[0][robot] - before)) > 0.02
+
+
+class _Samples:
+    """An observer that keeps every sample."""
+
+    def __init__(self) -> None:
+        self.samples = []
+
+    def start(self, simulation) -> None: ...
+
+    def sample(self, sample) -> None:
+        self.samples.append(sample)
+
+    def finish(self, simulation) -> None: ...
+
+
+TWO_ROBOTS = """
+name = "two"
+duration = 20.0
+[swarm]
+count = 2
+positions = [[0.0, -6.0, 0.0], [0.3, -6.0, 0.0]]
+[[targets]]
+position = [0.0, 0.0]
+"""
+
+
+def test_two_robots_asleep_against_each_other_are_one_touch_not_a_new_one_on_waking():
+    """MuJoCo skips the contact of two sleepers: without the simulation's rule the touch
+    would end when they fall asleep and count again when one of them wakes against the
+    other."""
+    observer = _Samples()
+    simulation = Simulation(parse_scene(TWO_ROBOTS), observers=[observer])
+    arena, data = simulation.arena, simulation.data
+    wheel = SPEED / WHEEL_RADIUS
+    commands = {"push": [wheel, 0.0], "rest": [0.0, 0.0], "press": [0.0, -wheel]}
+    phase = {"now": "push"}
+    simulation.controller.control_step = lambda sensing: (
+        np.array(commands[phase["now"]]),
+        np.array(commands[phase["now"]]),
+    )
+    asleep_in_contact = pressed_in_contact = False
+    simulation._publish()
+    for index in range(320):
+        phase["now"] = "push" if index < 20 else "rest" if index < 300 else "press"
+        simulation.control_step(index)
+        if (index + 1) % simulation.controls_per_log == 0:
+            simulation._publish()
+        if phase["now"] == "rest" and _asleep(arena, data).all():
+            asleep_in_contact = asleep_in_contact or (0, 1) in simulation._contacts_now
+            assert simulation._robot_contacts()[0].size == 0, "MuJoCo skips their contact"
+        if phase["now"] == "press":
+            assert not _asleep(arena, data).any()
+            pressed_in_contact = pressed_in_contact or simulation._robot_contacts()[0].size > 0
+    assert asleep_in_contact, "the two came to rest touching and slept"
+    assert pressed_in_contact, "the woken robot pressed against the other"
+    assert sum(sample.new_robot_contacts for sample in observer.samples) == 1

@@ -1,6 +1,10 @@
 """The last claim round, remembered: a round is a pure function of what the robots know, so
 a round on exactly the inputs of the one before (a converged swarm at rest: the same
 positions, the same claims heard) gives that round's result again without recomputing it.
+
+Only a swarm at rest can repeat a round, so the memory keeps a round's inputs only when its
+positions were the last round's too: a moving swarm pays one comparison of positions a
+round, and a swarm that came to rest is answered from its third round at rest on.
 """
 
 from __future__ import annotations
@@ -35,8 +39,10 @@ def _copied(value: object) -> object:
 
 @dataclass
 class ClaimMemo:
-    """``claim_round`` that remembers its last inputs (copied) and result."""
+    """``claim_round`` that remembers its last positions, and at rest its last inputs and
+    result (all copied)."""
 
+    positions: NDArray | None = None
     inputs: tuple[object, ...] = ()
     result: ClaimRound | None = None
     recalled: int = 0  # rounds answered from memory
@@ -55,18 +61,22 @@ class ClaimMemo:
     ) -> ClaimRound:
         """``claims.claim_round`` with its default options; its result's arrays are the
         caller's to keep (fresh copies)."""
-        heard_fields = tuple(getattr(heard, field.name) for field in fields(heard))
-        inputs = (positions, robots, groups, current, book, previous, steady, verify)
-        inputs += heard_fields
-        if self.result is not None and all(
-            _same_bits(a, b) for a, b in zip(inputs, self.inputs, strict=True)
-        ):
-            self.recalled += 1
-            return _copied_round(self.result)
+        at_rest = self.positions is not None and _same_bits(positions, self.positions)
+        inputs: tuple[object, ...] = ()
+        if at_rest:
+            inputs = (positions, robots, groups, current, book, previous, steady, verify)
+            inputs += tuple(getattr(heard, field.name) for field in fields(heard))
+            if self.result is not None and all(
+                _same_bits(a, b) for a, b in zip(inputs, self.inputs, strict=True)
+            ):
+                self.recalled += 1
+                return _copied_round(self.result)
         result = claim_round(
             positions, robots, groups, current, book, heard, previous, steady, verify
         )
-        self.result, self.inputs = _copied_round(result), tuple(_copied(value) for value in inputs)
+        self.positions = positions.copy()
+        self.result = _copied_round(result) if at_rest else None
+        self.inputs = tuple(_copied(value) for value in inputs)
         return result
 
 

@@ -1,5 +1,6 @@
-"""``ClaimMemo``: a round on the last round's inputs is answered from memory, any change of
-an input (one bit of one number) recomputes it, and what it returns is the caller's."""
+"""``ClaimMemo``: a round on the last round's inputs is answered from memory once the robots
+have stood still for a round, any change of an input (one bit of one number) recomputes it,
+and what it returns is the caller's."""
 
 import dataclasses
 
@@ -32,10 +33,24 @@ def test_the_same_inputs_are_answered_from_memory_with_the_rounds_result():
     for _ in range(5):
         inputs = _inputs(_scenario(rng, 30, [12, 8], 8))
         first = memo.claim_round(*inputs)
+        at_rest = memo.claim_round(*inputs)
         again = memo.claim_round(*inputs)
         _same(first, claims.claim_round(*inputs))
+        _same(at_rest, first)
         _same(again, first)
     assert memo.recalled == 5
+
+
+def test_a_moving_swarm_keeps_no_inputs():
+    rng = np.random.default_rng(13)
+    memo = ClaimMemo()
+    for _ in range(3):
+        inputs = _inputs(_scenario(rng, 30, [12, 8], 8))
+        memo.claim_round(*inputs)
+        assert memo.inputs == () and memo.result is None
+    memo.claim_round(*inputs)
+    assert len(memo.inputs) > 0 and memo.result is not None
+    assert memo.recalled == 0
 
 
 def _nudged(inputs: tuple, index: int) -> tuple:
@@ -72,6 +87,7 @@ def test_any_changed_input_recomputes_the_round():
     for index in range(len(inputs)):
         memo = ClaimMemo()
         memo.claim_round(*inputs)
+        memo.claim_round(*inputs)
         changed = _nudged(inputs, index)
         _same(memo.claim_round(*changed), claims.claim_round(*changed))
         assert memo.recalled == 0, index
@@ -84,6 +100,7 @@ def test_minus_zero_is_another_input():
     inputs[0][0, 0] = 0.0
     memo = ClaimMemo()
     memo.claim_round(*inputs)
+    memo.claim_round(*inputs)
     inputs[0] = inputs[0].copy()
     inputs[0][0, 0] = -0.0
     memo.claim_round(*inputs)
@@ -94,6 +111,7 @@ def test_what_it_returns_is_the_callers_to_change():
     rng = np.random.default_rng(5)
     inputs = _inputs(_scenario(rng, 30, [12, 8], 8))
     memo = ClaimMemo()
+    memo.claim_round(*inputs)
     first = memo.claim_round(*inputs)
     first.claims[:] = 99
     first.vacancies[:] = 0.0
@@ -104,6 +122,7 @@ def test_an_input_changed_in_place_after_the_round_is_seen():
     rng = np.random.default_rng(9)
     inputs = _inputs(_scenario(rng, 30, [12, 8], 8))
     memo = ClaimMemo()
+    memo.claim_round(*inputs)
     memo.claim_round(*inputs)
     inputs[3][0] += 1  # the caller's current claims, changed in place
     _same(memo.claim_round(*inputs), claims.claim_round(*inputs))
