@@ -29,14 +29,15 @@ class Trajectory:
     points: NDArray  # (K, 2), m
 
     def at(self, time: float) -> NDArray:
-        """Position (m) at ``time`` (s); the ends hold before the first and after the last time."""
+        """Position (m) at ``time`` (s); the ends hold before the first and after the last time.
+        An array of times gives the positions per axis, (2, K)."""
         if len(self.times) == 1:
             return self.points[0]
-        return np.array(self.coordinates_at(time))
+        return np.array([np.interp(time, self.times, self.points[:, axis]) for axis in (0, 1)])
 
     def coordinates_at(self, time: float) -> tuple[float, float]:
-        """``at`` as two floats: ``np.interp`` per axis, bit for bit (its formula and its
-        cases), without an array per call (the simulation asks for it every control step)."""
+        """``at`` for one time (s) as two floats: ``np.interp`` per axis, bit for bit (its
+        formula and its cases), without arrays (the simulation asks every control step)."""
         times, points = self._vertices
         time = float(time)
         if time >= times[-1]:
