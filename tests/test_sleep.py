@@ -181,3 +181,34 @@ def test_two_robots_asleep_against_each_other_are_one_touch_not_a_new_one_on_wak
     assert asleep_in_contact, "the two came to rest touching and slept"
     assert pressed_in_contact, "the woken robot pressed against the other"
     assert sum(sample.new_robot_contacts for sample in observer.samples) == 1
+
+
+def test_holding_the_stopped_keeps_an_awake_robot_up_and_leaves_a_sleeper_asleep():
+    arena, data, _ = probe_world([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    mujoco.mj_step(arena.model, data, 80)
+    assert _asleep(arena, data).all()
+    _drive(arena, data, [0], SPEED)  # wakes robot 0
+    mujoco.mj_step(arena.model, data, 8)
+    data.ctrl[:] = 0.0
+    for _ in range(40):
+        arena.keep_commanded_awake(data, hold_stopped=True)
+        mujoco.mj_step(arena.model, data, 4)
+    assert _asleep(arena, data).tolist() == [False, True]
+    arena.keep_commanded_awake(data)
+    mujoco.mj_step(arena.model, data, 80)
+    assert _asleep(arena, data).all()
+
+
+def test_robots_of_a_simulation_fall_asleep_only_in_the_sleep_gates_window():
+    scene = dataclasses.replace(parse_scene(MINIMAL_SCENE), duration=12.0, seed=5)
+    simulation = Simulation(scene)
+    period, window = simulation._sleep_gate
+    assert (period, window) == (20, 3)  # 1 s at 20 Hz; 12 physics steps >= mjMINAWAKE
+    onsets, before = [], _asleep(simulation.arena, simulation.data)
+    for index in range(int(scene.duration * scene.rates.control)):
+        simulation.control_step(index)
+        now = _asleep(simulation.arena, simulation.data)
+        onsets += [index] * int((now & ~before).sum())
+        before = now
+    assert len(onsets) >= 3
+    assert all(index % period < window for index in onsets), onsets

@@ -118,14 +118,18 @@ def restart(simulation: Simulation) -> None:
     mujoco.mj_forward(simulation.model, simulation.data)
 
 
-def replay(simulation: Simulation, commands: list[np.ndarray]) -> None:
-    """Bare ``mj_step``: one control period per wheel command of ``commands``, from where
-    the physics stands (the arena keeps commanded robots awake, as the loop does)."""
+def replay(
+    simulation: Simulation, commands: list[np.ndarray], first: int = 0, gate: bool = True
+) -> None:
+    """Bare ``mj_step``: one control period per wheel command of ``commands``, the first
+    being control step ``first`` (the arena keeps robots awake as the loop does: the
+    commanded ones, and unless ``gate`` is off the others outside the sleep gate's window)."""
     model, data = simulation.model, simulation.data
     substeps = simulation.physics_per_control
-    for ctrl in commands:
+    for index, ctrl in enumerate(commands, start=first):
         data.ctrl[:] = ctrl
-        simulation.arena.keep_commanded_awake(data)
+        hold = gate and not simulation.may_fall_asleep(index)
+        simulation.arena.keep_commanded_awake(data, hold_stopped=hold)
         mujoco.mj_step(model, data, substeps)
 
 

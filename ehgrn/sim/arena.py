@@ -79,7 +79,7 @@ class Arena:
         two base dofs in both bases (a free joint's linear velocity is in the world frame)."""
         return qvel[self._velocity_rows]
 
-    def keep_commanded_awake(self, data: mujoco.MjData) -> None:
+    def keep_commanded_awake(self, data: mujoco.MjData, hold_stopped: bool = False) -> None:
         """Keep every robot whose wheels are commanded to turn awake, and wake it if asleep.
 
         MuJoCo never lets a tree sleep while its applied forces are nonzero bytes, and wakes a
@@ -88,10 +88,15 @@ class Arena:
         its first base dof: not zero bytes (the sign bit), and adding it changes no force
         (x + -0.0 = x). The others get +0.0 and may sleep once at rest. Call after setting
         ``ctrl`` and before ``mj_step``.
+
+        ``hold_stopped``: the awake robots that are not commanded get -0.0 too, so that none
+        starts falling asleep (the sleeping ones are left asleep): ``sleep_gate``.
         """
         ctrl = data.ctrl
-        commanded = (ctrl[self.left_actuators] != 0) | (ctrl[self.right_actuators] != 0)
-        data.qfrc_applied[self.robot_qvel] = np.where(commanded, -0.0, 0.0)
+        held = (ctrl[self.left_actuators] != 0) | (ctrl[self.right_actuators] != 0)
+        if hold_stopped:
+            held |= data.tree_asleep[self.robot_trees] < 0
+        data.qfrc_applied[self.robot_qvel] = np.where(held, -0.0, 0.0)
 
     def set_poses(self, qpos: NDArray, positions: NDArray, headings: NDArray) -> None:
         """Write planar poses into ``qpos`` (on the floor, upright)."""
@@ -106,6 +111,26 @@ class Arena:
         qpos[start + 4] = 0.0
         qpos[start + 5] = 0.0
         qpos[start + 6] = np.sin(headings / 2)
+
+
+#: s: robots at rest fall asleep together, at the start of each such period (``sleep_gate``)
+SLEEP_GATE_PERIOD = 1.0
+
+
+def sleep_gate(physics_per_control: int, control_hz: float) -> tuple[int, int]:
+    """(period, window) in control steps: robots at rest may fall asleep only in the first
+    ``window`` control steps of every ``period`` (``SLEEP_GATE_PERIOD``) and are held awake
+    in the others (``Arena.keep_commanded_awake``). The window holds MuJoCo's
+    ``mjMINAWAKE`` physics steps at rest, after which a tree sleeps.
+
+    Why: each physics step in which some tree falls asleep, MuJoCo computes the step's
+    velocities and constraints a second time (``mj_sleep`` in ``mj_advance``). Robots
+    coming to rest one by one made that one step in two at 1000 robots; gated, they fall
+    asleep together, in a few steps per period. A held robot is simply awake: the gate
+    only delays sleeping, so it is as exact as sleeping is.
+    """
+    window = -(-mujoco.mjMINAWAKE // physics_per_control)
+    return max(window, round(SLEEP_GATE_PERIOD * control_hz)), window
 
 
 def spawn_poses(scene: Scene, rng: np.random.Generator, min_separation: float = 0.25) -> NDArray:

@@ -24,7 +24,15 @@ from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
 from ehgrn.lower.grn import LowerLayerOptions
 from ehgrn.samples import Sample
 from ehgrn.scene import PROFILES, Scene
-from ehgrn.sim.arena import AXLE_LENGTH, BODY_RADIUS, WHEEL_RADIUS, Arena, build_arena, spawn_poses
+from ehgrn.sim.arena import (
+    AXLE_LENGTH,
+    BODY_RADIUS,
+    WHEEL_RADIUS,
+    Arena,
+    build_arena,
+    sleep_gate,
+    spawn_poses,
+)
 from ehgrn.sim.radio import Radio, latency_rounds
 from ehgrn.sim.sensors import Estimate, Sensors
 from ehgrn.sim.simulation_kernels import closest_approach, physics_checks, robot_contacts
@@ -117,6 +125,7 @@ class Simulation:
         self.controls_per_upper = rates.steps("upper", "control")
         self.controls_per_log = max(1, rates.steps("log", "physics") // self.physics_per_control)
         self.control_period = 1.0 / rates.control
+        self._sleep_gate = sleep_gate(self.physics_per_control, rates.control)
         self.controller = SwarmController(
             scene.robot_count,
             self.genome,
@@ -319,17 +328,24 @@ class Simulation:
             self.time + self.control_period / 2, self.control_period, positions, self.active
         )
         self._move_mocap(self.time + self.control_period / 2)
-        self._step_physics()
+        self._step_physics(index)
         self._check_physics()
         if self.observers:  # only a sample reads the window
             self._observe_window()
 
-    def _step_physics(self) -> None:
-        """Step the physics over one control period. While a robot could reach an obstacle
-        within it, step one physics step at a time and count robot-obstacle contacts after
-        each; otherwise no contact is possible and one call does all the steps. Robots
-        commanded to move are kept awake first (``Arena.keep_commanded_awake``)."""
-        self.arena.keep_commanded_awake(self.data)
+    def may_fall_asleep(self, index: int) -> bool:
+        """Whether robots at rest may start falling asleep in control step ``index``
+        (``arena.sleep_gate``; always, when sleeping is off: nothing sleeps then)."""
+        period, window = self._sleep_gate
+        return not self.scene.physics.sleep or index % period < window
+
+    def _step_physics(self, index: int) -> None:
+        """Step the physics over control period ``index``. While a robot could reach an
+        obstacle within it, step one physics step at a time and count robot-obstacle
+        contacts after each; otherwise no contact is possible and one call does all the
+        steps. Robots commanded to move are kept awake first, and outside the sleep gate's
+        window the others too (``Arena.keep_commanded_awake``)."""
+        self.arena.keep_commanded_awake(self.data, hold_stopped=not self.may_fall_asleep(index))
         if not len(self.arena.obstacle_geoms) or not self._obstacle_within_reach():
             mujoco.mj_step(self.model, self.data, self.physics_per_control)
             self._obstacle_contacts_now = set()
