@@ -102,9 +102,9 @@ def test_fig5_adaptive_pattern_keeps_clear_of_the_obstacle_and_entraps():
     scene = load_scene(SCENES / "fig4_two_targets_moving_obstacle.toml")
     adaptive, lower_only = fig5_contrast(scene).values()
     # The adaptive run's closest approach is one robot (robot 10, at about 35 s) in every
-    # variant of the same physics, but how close is chaotic: 1.06-2.22 m awake, asleep, with
-    # the sleep gate and with 1 nm or 1 um of localisation noise; lower layer only: 0.05-0.12
-    # m (docs/model.md, "Sleep gate").
+    # variant of the same physics, but how close is chaotic: 0.99-2.22 m awake, asleep,
+    # with the sleep gate (1 s, 0.5 s) and with 1 nm or 1 um of localisation noise; lower
+    # layer only: 0.05-0.12 m (docs/model.md, "Loop overhead, sixth pass").
     assert adaptive["min_obstacle_clearance"] > lower_only["min_obstacle_clearance"] + 0.5
     assert adaptive["obstacle_intrusion"] < lower_only["obstacle_intrusion"]
     assert adaptive["entrapment_ratio"] >= 0.9

@@ -203,7 +203,7 @@ def test_robots_of_a_simulation_fall_asleep_only_in_the_sleep_gates_window():
     scene = dataclasses.replace(parse_scene(MINIMAL_SCENE), duration=12.0, seed=5)
     simulation = Simulation(scene)
     period, window = simulation._sleep_gate
-    assert (period, window) == (20, 3)  # 1 s at 20 Hz; 12 physics steps >= mjMINAWAKE
+    assert (period, window) == (10, 3)  # 0.5 s at 20 Hz; 12 physics steps >= mjMINAWAKE
     onsets, before = [], _asleep(simulation.arena, simulation.data)
     for index in range(int(scene.duration * scene.rates.control)):
         simulation.control_step(index)

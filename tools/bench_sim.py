@@ -30,7 +30,7 @@ import resource
 import subprocess
 import sys
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import mujoco
@@ -118,19 +118,50 @@ def restart(simulation: Simulation) -> None:
     mujoco.mj_forward(simulation.model, simulation.data)
 
 
+@dataclass
+class Work:
+    """What MuJoCo computed in a replay, counted (this machine's drift leaves counts alone):
+    awake robots summed over physics steps; the same over the steps in which a tree fell
+    asleep, which ``mj_sleep`` recomputes from velocities on (``mj_forwardSkip`` after the
+    position stage: about two thirds of a step here, by MuJoCo's timers); such steps."""
+
+    robot_steps: int = 0
+    recomputed_robot_steps: int = 0
+    twice: int = 0
+
+    def step(self, model: mujoco.MjModel, data: mujoco.MjData, steps: int) -> None:
+        """``mj_step`` ``steps`` times, one at a time (the same physics), counting."""
+        forwards = data.timer[mujoco.mjtTimer.mjTIMER_FORWARD]
+        for _ in range(steps):
+            awake, before = data.ntree_awake, forwards.number
+            mujoco.mj_step(model, data)
+            extra = forwards.number - before - 1
+            self.robot_steps += awake
+            self.recomputed_robot_steps += awake * extra
+            self.twice += extra
+
+
 def replay(
-    simulation: Simulation, commands: list[np.ndarray], first: int = 0, gate: bool = True
+    simulation: Simulation,
+    commands: list[np.ndarray],
+    first: int = 0,
+    gate: bool = True,
+    work: Work | None = None,
 ) -> None:
     """Bare ``mj_step``: one control period per wheel command of ``commands``, the first
     being control step ``first`` (the arena keeps robots awake as the loop does: the
-    commanded ones, and unless ``gate`` is off the others outside the sleep gate's window)."""
+    commanded ones, and unless ``gate`` is off the others outside the sleep gate's window),
+    counted into ``work`` if given."""
     model, data = simulation.model, simulation.data
     substeps = simulation.physics_per_control
     for index, ctrl in enumerate(commands, start=first):
         data.ctrl[:] = ctrl
         hold = gate and not simulation.may_fall_asleep(index)
         simulation.arena.keep_commanded_awake(data, hold_stopped=hold)
-        mujoco.mj_step(model, data, substeps)
+        if work is None:
+            mujoco.mj_step(model, data, substeps)
+        else:
+            work.step(model, data, substeps)
 
 
 def measure(scene: Scene) -> dict:

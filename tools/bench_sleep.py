@@ -1,47 +1,54 @@
 """Bare physics of one recorded command stream, awake against asleep (``[physics] sleep``).
 
     python tools/bench_sleep.py [--robots 1000] [--seconds 20] [--rounds 3]
+                                [--gate-periods 0.5]
 
 Runs ``tools/bench_sim.py``'s sub-swarms once to record every control step's wheel
 commands, then replays them on the same model awake, asleep without the sleep gate
-(``arena.sleep_gate``) and asleep with it, in turn, and prints the CPU time of each half of
-the run, the physics steps MuJoCo computed twice (a tree fell asleep in them) and how far
-apart the robots end from the awake replay's (m).
+(``arena.sleep_gate``) and asleep with it at each of ``--gate-periods`` (s), in turn. Per
+replay it prints the CPU time of each half of the run, counts that this machine's drift (up
+to 1.8x between runs of the same work) does not touch (``bench_sim.Work``: robot-steps
+computed, awake robots per physics step; robot-steps recomputed, the same over the steps in
+which a tree fell asleep, which ``mj_sleep`` recomputes from velocities on; such steps) and
+how far the robots end from the awake replay's (m).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from bench_sim import replay, restart, swarms_scene
+from bench_sim import Work, replay, restart, swarms_scene
 
+from ehgrn.sim import arena as arena_module
 from ehgrn.sim.simulation import Simulation
 
 SLEEP = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
-FORWARD, STEP = mujoco.mjtTimer.mjTIMER_FORWARD, mujoco.mjtTimer.mjTIMER_STEP
 
 
-def halves(
-    simulation: Simulation, commands: list[np.ndarray], sleep: bool, gate: bool = True
-) -> tuple[list[float], int, np.ndarray]:
-    """CPU seconds of each half of a bare replay, the steps computed twice, and the final
-    joint positions."""
+@dataclass
+class Halves:
+    cpu: list[float]  # s, per half of the run
+    work: Work
+    qpos: np.ndarray  # at the end
+
+
+def halves(simulation: Simulation, commands: list[np.ndarray], sleep: bool, gate: bool) -> Halves:
+    """A counted bare replay of ``commands`` from the start, timed per half."""
     model = simulation.model
     model.opt.enableflags = (
         (model.opt.enableflags | SLEEP) if sleep else (model.opt.enableflags & ~SLEEP)
     )
     restart(simulation)
-    times, half = [], len(commands) // 2
+    cpu, work, half = [], Work(), len(commands) // 2
     for first, part in ((0, commands[:half]), (half, commands[half:])):
         started = time.process_time()
-        replay(simulation, part, first, gate)
-        times.append(time.process_time() - started)
-    timers = simulation.data.timer
-    twice = timers[FORWARD].number - timers[STEP].number - 1  # less restart's mj_forward
-    return times, twice, simulation.data.qpos.copy()
+        replay(simulation, part, first, gate, work)
+        cpu.append(time.process_time() - started)
+    return Halves(cpu, work, simulation.data.qpos.copy())
 
 
 def main() -> None:
@@ -49,7 +56,13 @@ def main() -> None:
     parser.add_argument("--robots", type=int, default=1000)
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument(
+        "--gate-periods",
+        default=str(arena_module.SLEEP_GATE_PERIOD),
+        help="comma-separated sleep gate periods (s) to replay",
+    )
     arguments = parser.parse_args()
+    periods = [float(value) for value in arguments.gate_periods.split(",")]
     simulation = Simulation(swarms_scene(arguments.robots, arguments.seconds))
     commands, step = [], simulation.control_step
 
@@ -59,20 +72,32 @@ def main() -> None:
 
     simulation.control_step = recorded
     simulation.run()
+    rates = simulation.scene.rates
     print(
-        "| round | awake, first half s | second half s | asleep, no gate: first half s | "
-        "second half s | computed twice | end apart m | asleep, gate: first half s | "
-        "second half s | computed twice | end apart m |"
+        "| round | replay | first half CPU s | second half CPU s | robot-steps | "
+        "robot-steps recomputed | steps recomputed | end apart m |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for round_index in range(arguments.rounds):
-        awake, _, awake_end = halves(simulation, commands, sleep=False)
-        cells = [f"{round_index + 1}", f"{awake[0]:.2f}", f"{awake[1]:.2f}"]
-        for gate in (False, True):
-            asleep, twice, asleep_end = halves(simulation, commands, sleep=True, gate=gate)
-            apart = float(np.abs(asleep_end - awake_end).max())
-            cells += [f"{asleep[0]:.2f}", f"{asleep[1]:.2f}", f"{twice}", f"{apart:.1e}"]
-        print("| " + " | ".join(cells) + " |", flush=True)
+        awake = halves(simulation, commands, sleep=False, gate=False)
+        rows = [("awake", awake), ("asleep, no gate", None)]
+        rows += [(f"asleep, gate {period:g} s", period) for period in periods]
+        for label, variant in rows:
+            if isinstance(variant, Halves):
+                result = variant
+            else:
+                if variant is not None:
+                    simulation._sleep_gate = arena_module.sleep_gate(
+                        simulation.physics_per_control, rates.control, variant
+                    )
+                result = halves(simulation, commands, sleep=True, gate=variant is not None)
+            apart = float(np.abs(result.qpos - awake.qpos).max())
+            print(
+                f"| {round_index + 1} | {label} | {result.cpu[0]:.2f} | {result.cpu[1]:.2f} | "
+                f"{result.work.robot_steps} | {result.work.recomputed_robot_steps} | "
+                f"{result.work.twice} | {apart:.1e} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

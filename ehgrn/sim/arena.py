@@ -114,14 +114,16 @@ class Arena:
 
 
 #: s: robots at rest fall asleep together, at the start of each such period (``sleep_gate``)
-SLEEP_GATE_PERIOD = 1.0
+SLEEP_GATE_PERIOD = 0.5
 
 
-def sleep_gate(physics_per_control: int, control_hz: float) -> tuple[int, int]:
+def sleep_gate(
+    physics_per_control: int, control_hz: float, seconds: float = SLEEP_GATE_PERIOD
+) -> tuple[int, int]:
     """(period, window) in control steps: robots at rest may fall asleep only in the first
-    ``window`` control steps of every ``period`` (``SLEEP_GATE_PERIOD``) and are held awake
-    in the others (``Arena.keep_commanded_awake``). The window holds MuJoCo's
-    ``mjMINAWAKE`` physics steps at rest, after which a tree sleeps.
+    ``window`` control steps of every ``period`` (``seconds``) and are held awake in the
+    others (``Arena.keep_commanded_awake``). The window holds MuJoCo's ``mjMINAWAKE``
+    physics steps at rest, after which a tree sleeps.
 
     Why: each physics step in which some tree falls asleep, MuJoCo computes the step's
     velocities and constraints a second time (``mj_sleep`` in ``mj_advance``). Robots
@@ -130,7 +132,7 @@ def sleep_gate(physics_per_control: int, control_hz: float) -> tuple[int, int]:
     only delays sleeping, so it is as exact as sleeping is.
     """
     window = -(-mujoco.mjMINAWAKE // physics_per_control)
-    return max(window, round(SLEEP_GATE_PERIOD * control_hz)), window
+    return max(window, round(seconds * control_hz)), window
 
 
 def spawn_poses(scene: Scene, rng: np.random.Generator, min_separation: float = 0.25) -> NDArray:
