@@ -30,7 +30,7 @@ class Trajectory:
 
     def at(self, time: float) -> NDArray:
         """Position (m) at ``time`` (s); the ends hold before the first and after the last time.
-        An array of times gives the positions per axis, (2, K)."""
+        On a path, an array of times gives the positions per axis, (2, K)."""
         if len(self.times) == 1:
             return self.points[0]
         return np.array([np.interp(time, self.times, self.points[:, axis]) for axis in (0, 1)])
@@ -55,7 +55,8 @@ class Trajectory:
 
     @cached_property
     def _vertices(self) -> tuple[list[float], list[tuple[float, float]]]:
-        return self.times.tolist(), [tuple(point) for point in self.points.tolist()]
+        points = np.asarray(self.points, dtype=float).tolist()
+        return np.asarray(self.times, dtype=float).tolist(), [tuple(point) for point in points]
 
 
 def _interpolated(time: float, start: float, end: float, first: float, last: float) -> float:

@@ -191,7 +191,7 @@ def test_holding_the_stopped_keeps_an_awake_robot_up_and_leaves_a_sleeper_asleep
     mujoco.mj_step(arena.model, data, 8)
     data.ctrl[:] = 0.0
     for _ in range(40):
-        arena.keep_commanded_awake(data, hold_stopped=True)
+        arena.keep_commanded_awake(data, hold_resting=True)
         mujoco.mj_step(arena.model, data, 4)
     assert _asleep(arena, data).tolist() == [False, True]
     arena.keep_commanded_awake(data)

@@ -13,13 +13,14 @@ Cases, each in its own process (so that its peak memory is its own):
 
 For each: the full loop's real-time factor (sensing, upper layer, lower layer, drive,
 physics, contact bookkeeping), bare ``mj_step`` replaying the wheel commands the full loop
-gave on the same model, their ratio (in wall time, and in this process's CPU time, which
-other processes on a shared machine disturb less), the cost per robot-step (wall time of
-the full loop over robots x control steps, in microseconds), the share of the loop spent
-in the upper layer (the leaders' regenerations, at the upper-layer rate and when a new
-leader starts), the peak resident memory of the process, and the process's start-up (wall s:
-the first pattern and 1 s of the Fig. 4 scene, which load the compiled kernels, before the
-timing).
+gave on the same model (in turns with it, a second at a time, on its own ``MjData``, so
+that both see the machine's drift alike), their ratio (in wall time, and in this process's
+CPU time, which other processes on a shared machine disturb less), the cost per robot-step
+(wall time of the full loop over robots x control steps, in microseconds), the share of the
+loop spent in the upper layer (the leaders' regenerations, at the upper-layer rate and when
+a new leader starts), the peak resident memory of the process, and the process's start-up
+(wall s: the first pattern and 1 s of the Fig. 4 scene, which load the compiled kernels,
+before the timing).
 """
 
 from __future__ import annotations
@@ -112,10 +113,12 @@ def warm_up() -> None:
     Simulation(replace(_case("fig4", 20, 1.0), duration=1.0)).run()
 
 
-def restart(simulation: Simulation) -> None:
-    """Put ``simulation``'s physics back at its start poses, for a bare replay."""
-    mujoco.mj_resetDataKeyframe(simulation.model, simulation.data, simulation.arena.spawn_key)
-    mujoco.mj_forward(simulation.model, simulation.data)
+def restart(simulation: Simulation, data: mujoco.MjData | None = None) -> None:
+    """Put ``simulation``'s physics (or ``data`` of its model) back at its start poses, for
+    a bare replay."""
+    data = simulation.data if data is None else data
+    mujoco.mj_resetDataKeyframe(simulation.model, data, simulation.arena.spawn_key)
+    mujoco.mj_forward(simulation.model, data)
 
 
 @dataclass
@@ -147,17 +150,22 @@ def replay(
     first: int = 0,
     gate: bool = True,
     work: Work | None = None,
+    data: mujoco.MjData | None = None,
+    mocaps: list[np.ndarray] | None = None,
 ) -> None:
     """Bare ``mj_step``: one control period per wheel command of ``commands``, the first
     being control step ``first`` (the arena keeps robots awake as the loop does: the
     commanded ones, and unless ``gate`` is off the others outside the sleep gate's window),
-    counted into ``work`` if given."""
-    model, data = simulation.model, simulation.data
+    counted into ``work`` if given; on ``data`` (default the simulation's), with the mocap
+    positions ``mocaps`` per period if given."""
+    model, data = simulation.model, simulation.data if data is None else data
     substeps = simulation.physics_per_control
-    for index, ctrl in enumerate(commands, start=first):
+    for offset, ctrl in enumerate(commands):
         data.ctrl[:] = ctrl
-        hold = gate and not simulation.may_fall_asleep(index)
-        simulation.arena.keep_commanded_awake(data, hold_stopped=hold)
+        if mocaps is not None:
+            data.mocap_pos[:] = mocaps[offset]
+        hold = gate and not simulation.may_fall_asleep(first + offset)
+        simulation.arena.keep_commanded_awake(data, hold_resting=hold)
         if work is None:
             mujoco.mj_step(model, data, substeps)
         else:
@@ -165,15 +173,32 @@ def replay(
 
 
 def measure(scene: Scene) -> dict:
-    """Full loop and bare replay of one scene, in this process."""
+    """Full loop and bare replay of one scene, in this process, taken in turns: after each
+    second of simulated time the full loop has run, bare ``mj_step`` replays that second's
+    wheel commands on its own copy of the physics (the obstacles where the loop had them).
+    This machine's speed drifts by up to 1.8x from one minute to the next; in turns, both
+    see the same drift, so their ratio holds (the real-time factors still drift). Before
+    (docs/model.md, "Loop overhead, sixth pass") bare ran after the whole loop, with warm
+    caches and no second ``MjData`` in the peak memory: not quite the same measurement."""
     simulation = Simulation(scene)
-    commands = []
+    bare_data = mujoco.MjData(simulation.model)
+    restart(simulation, bare_data)
     step, regenerate = simulation.control_step, simulation.controller._regenerate
-    upper = [0.0]
+    total = int(round(scene.duration * scene.rates.control))
+    chunk = max(1, int(round(scene.rates.control)))  # control steps: one second
+    commands, mocaps, upper, bare, cpu_bare = [], [], [0.0], [0.0], [0.0]
 
     def recorded(index: int) -> None:
         step(index)
         commands.append(simulation.data.ctrl.copy())
+        mocaps.append(simulation.data.mocap_pos.copy())
+        if len(commands) == chunk or index == total - 1:
+            started, cpu_started = time.perf_counter(), time.process_time()
+            replay(simulation, commands, index + 1 - len(commands), data=bare_data, mocaps=mocaps)
+            bare[0] += time.perf_counter() - started
+            cpu_bare[0] += time.process_time() - cpu_started
+            commands.clear()
+            mocaps.clear()
 
     def timed_regenerate(leaders) -> None:  # at the upper-layer rate and for new leaders
         started = time.perf_counter()
@@ -183,24 +208,18 @@ def measure(scene: Scene) -> dict:
     simulation.control_step = recorded
     simulation.controller._regenerate = timed_regenerate
     cpu_started = time.process_time()
-    full = simulation.run().wall_time
-    cpu_full = time.process_time() - cpu_started
-    restart(simulation)
-    started, cpu_started = time.perf_counter(), time.process_time()
-    replay(simulation, commands)
-    bare = time.perf_counter() - started
-    cpu_bare = time.process_time() - cpu_started
-    seconds = simulation.time
+    full = simulation.run().wall_time - bare[0]
+    cpu_full = time.process_time() - cpu_started - cpu_bare[0]
     return {
         "robots": scene.robot_count,
-        "seconds": seconds,
+        "seconds": simulation.time,
         "full": full,
-        "bare": bare,
-        "cpu_ratio": cpu_full / cpu_bare,
+        "bare": bare[0],
+        "cpu_ratio": cpu_full / cpu_bare[0],
         "cpu_full": cpu_full,
-        "cpu_bare": cpu_bare,
+        "cpu_bare": cpu_bare[0],
         "upper_share": upper[0] / full,
-        "per_robot_step_us": full / (scene.robot_count * len(commands)) * 1e6,
+        "per_robot_step_us": full / (scene.robot_count * total) * 1e6,
         "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
 

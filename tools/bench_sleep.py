@@ -78,6 +78,7 @@ def main() -> None:
         "robot-steps recomputed | steps recomputed | end apart m |"
     )
     print("|---|---|---|---|---|---|---|---|")
+    gate = simulation._sleep_gate
     for round_index in range(arguments.rounds):
         awake = halves(simulation, commands, sleep=False, gate=False)
         rows = [("awake", awake), ("asleep, no gate", None)]
@@ -98,6 +99,7 @@ def main() -> None:
                 f"{result.work.twice} | {apart:.1e} |",
                 flush=True,
             )
+            simulation._sleep_gate = gate
 
 
 if __name__ == "__main__":

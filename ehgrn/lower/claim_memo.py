@@ -66,8 +66,11 @@ class ClaimMemo:
         if at_rest:
             inputs = (positions, robots, groups, current, book, previous, steady, verify)
             inputs += tuple(getattr(heard, field.name) for field in fields(heard))
-            if self.result is not None and all(
-                _same_bits(a, b) for a, b in zip(inputs, self.inputs, strict=True)
+            if (
+                self.result is not None
+                and all(  # positions, inputs[0], are the same
+                    _same_bits(a, b) for a, b in zip(inputs[1:], self.inputs[1:], strict=True)
+                )
             ):
                 self.recalled += 1
                 return _copied_round(self.result)

@@ -79,7 +79,7 @@ class Arena:
         two base dofs in both bases (a free joint's linear velocity is in the world frame)."""
         return qvel[self._velocity_rows]
 
-    def keep_commanded_awake(self, data: mujoco.MjData, hold_stopped: bool = False) -> None:
+    def keep_commanded_awake(self, data: mujoco.MjData, hold_resting: bool = False) -> None:
         """Keep every robot whose wheels are commanded to turn awake, and wake it if asleep.
 
         MuJoCo never lets a tree sleep while its applied forces are nonzero bytes, and wakes a
@@ -89,12 +89,12 @@ class Arena:
         (x + -0.0 = x). The others get +0.0 and may sleep once at rest. Call after setting
         ``ctrl`` and before ``mj_step``.
 
-        ``hold_stopped``: the awake robots that are not commanded get -0.0 too, so that none
+        ``hold_resting``: the awake robots that are not commanded get -0.0 too, so that none
         starts falling asleep (the sleeping ones are left asleep): ``sleep_gate``.
         """
         ctrl = data.ctrl
         held = (ctrl[self.left_actuators] != 0) | (ctrl[self.right_actuators] != 0)
-        if hold_stopped:
+        if hold_resting:
             held |= data.tree_asleep[self.robot_trees] < 0
         data.qfrc_applied[self.robot_qvel] = np.where(held, -0.0, 0.0)
 
@@ -130,6 +130,10 @@ def sleep_gate(
     coming to rest one by one made that one step in two at 1000 robots; gated, they fall
     asleep together, in a few steps per period. A held robot is simply awake: the gate
     only delays sleeping, so it is as exact as sleeping is.
+
+    The hold is decided once per control step: a sleeper woken by a touch during a held
+    step is not held until the next one, so with ``mjMINAWAKE`` (10) physics steps or more
+    per control step it can fall asleep outside the window (a cost, not an error).
     """
     window = -(-mujoco.mjMINAWAKE // physics_per_control)
     return max(window, round(seconds * control_hz)), window

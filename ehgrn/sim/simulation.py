@@ -345,7 +345,7 @@ class Simulation:
         contacts after each; otherwise no contact is possible and one call does all the
         steps. Robots commanded to move are kept awake first, and outside the sleep gate's
         window the others too (``Arena.keep_commanded_awake``)."""
-        self.arena.keep_commanded_awake(self.data, hold_stopped=not self.may_fall_asleep(index))
+        self.arena.keep_commanded_awake(self.data, hold_resting=not self.may_fall_asleep(index))
         if not len(self.arena.obstacle_geoms) or not self._obstacle_within_reach():
             mujoco.mj_step(self.model, self.data, self.physics_per_control)
             self._obstacle_contacts_now = set()

@@ -105,6 +105,18 @@ def test_minus_zero_is_another_input():
     inputs[0][0, 0] = -0.0
     memo.claim_round(*inputs)
     assert memo.recalled == 0
+    heard = inputs[5]  # at rest, a -0.0 among the claims heard
+    distances = heard.distances.copy()
+    distances[0] = 0.0
+    inputs[5] = dataclasses.replace(heard, distances=distances)
+    memo.claim_round(*inputs)
+    memo.claim_round(*inputs)
+    recalled = memo.recalled
+    distances = distances.copy()
+    distances[0] = -0.0
+    inputs[5] = dataclasses.replace(heard, distances=distances)
+    memo.claim_round(*inputs)
+    assert memo.recalled == recalled
 
 
 def test_what_it_returns_is_the_callers_to_change():
@@ -116,6 +128,7 @@ def test_what_it_returns_is_the_callers_to_change():
     first.claims[:] = 99
     first.vacancies[:] = 0.0
     _same(memo.claim_round(*inputs), claims.claim_round(*inputs))
+    assert memo.recalled == 1
 
 
 def test_an_input_changed_in_place_after_the_round_is_seen():
