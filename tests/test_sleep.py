@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.scene import Physics, parse_scene
 from ehgrn.sim.arena import WHEEL_RADIUS
 from ehgrn.sim.fidelity import probe_world
@@ -126,20 +127,6 @@ def test_the_simulation_wakes_a_sleeping_robot_its_controller_commands():
     assert np.hypot(*(simulation.poses()[0][robot] - before)) > 0.02
 
 
-class _Samples:
-    """An observer that keeps every sample."""
-
-    def __init__(self) -> None:
-        self.samples = []
-
-    def start(self, simulation) -> None: ...
-
-    def sample(self, sample) -> None:
-        self.samples.append(sample)
-
-    def finish(self, simulation) -> None: ...
-
-
 TWO_ROBOTS = """
 name = "two"
 duration = 20.0
@@ -155,7 +142,7 @@ def test_two_robots_asleep_against_each_other_are_one_touch_not_a_new_one_on_wak
     """MuJoCo skips the contact of two sleepers: without the simulation's rule the touch
     would end when they fall asleep and count again when one of them wakes against the
     other."""
-    observer = _Samples()
+    observer = MetricsObserver()
     simulation = Simulation(parse_scene(TWO_ROBOTS), observers=[observer])
     arena, data = simulation.arena, simulation.data
     wheel = SPEED / WHEEL_RADIUS
@@ -180,7 +167,7 @@ def test_two_robots_asleep_against_each_other_are_one_touch_not_a_new_one_on_wak
             pressed_in_contact = pressed_in_contact or simulation._robot_contacts()[0].size > 0
     assert asleep_in_contact, "the two came to rest touching and slept"
     assert pressed_in_contact, "the woken robot pressed against the other"
-    assert sum(sample.new_robot_contacts for sample in observer.samples) == 1
+    assert sum(row.new_robot_contacts for row in observer.rows) == 1
 
 
 def test_holding_the_stopped_keeps_an_awake_robot_up_and_leaves_a_sleeper_asleep():
@@ -202,7 +189,7 @@ def test_holding_the_stopped_keeps_an_awake_robot_up_and_leaves_a_sleeper_asleep
 def test_robots_of_a_simulation_fall_asleep_only_in_the_sleep_gates_window():
     scene = dataclasses.replace(parse_scene(MINIMAL_SCENE), duration=12.0, seed=5)
     simulation = Simulation(scene)
-    period, window = simulation._sleep_gate
+    period, window = simulation.sleep_gate
     assert (period, window) == (10, 3)  # 0.5 s at 20 Hz; 12 physics steps >= mjMINAWAKE
     onsets, before = [], _asleep(simulation.arena, simulation.data)
     for index in range(int(scene.duration * scene.rates.control)):

@@ -78,7 +78,7 @@ def main() -> None:
         "robot-steps recomputed | steps recomputed | end apart m |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    gate = simulation._sleep_gate
+    gate = simulation.sleep_gate
     for round_index in range(arguments.rounds):
         awake = halves(simulation, commands, sleep=False, gate=False)
         rows = [("awake", awake), ("asleep, no gate", None)]
@@ -88,7 +88,7 @@ def main() -> None:
                 result = variant
             else:
                 if variant is not None:
-                    simulation._sleep_gate = arena_module.sleep_gate(
+                    simulation.sleep_gate = arena_module.sleep_gate(
                         simulation.physics_per_control, rates.control, variant
                     )
                 result = halves(simulation, commands, sleep=True, gate=variant is not None)
@@ -99,7 +99,7 @@ def main() -> None:
                 f"{result.work.twice} | {apart:.1e} |",
                 flush=True,
             )
-            simulation._sleep_gate = gate
+            simulation.sleep_gate = gate
 
 
 if __name__ == "__main__":

@@ -39,8 +39,8 @@ def _copied(value: object) -> object:
 
 @dataclass
 class ClaimMemo:
-    """``claim_round`` that remembers its last positions, and at rest its last inputs and
-    result (all copied)."""
+    """``claim_round`` that remembers its last positions, and at rest its other inputs and
+    its result (all copied)."""
 
     positions: NDArray | None = None
     inputs: tuple[object, ...] = ()
@@ -62,15 +62,12 @@ class ClaimMemo:
         """``claims.claim_round`` with its default options; its result's arrays are the
         caller's to keep (fresh copies)."""
         at_rest = self.positions is not None and _same_bits(positions, self.positions)
-        inputs: tuple[object, ...] = ()
+        inputs: tuple[object, ...] = ()  # all but positions
         if at_rest:
-            inputs = (positions, robots, groups, current, book, previous, steady, verify)
+            inputs = (robots, groups, current, book, previous, steady, verify)
             inputs += tuple(getattr(heard, field.name) for field in fields(heard))
-            if (
-                self.result is not None
-                and all(  # positions, inputs[0], are the same
-                    _same_bits(a, b) for a, b in zip(inputs[1:], self.inputs[1:], strict=True)
-                )
+            if self.result is not None and all(
+                _same_bits(a, b) for a, b in zip(inputs, self.inputs, strict=True)
             ):
                 self.recalled += 1
                 return _copied_round(self.result)

@@ -125,7 +125,8 @@ class Simulation:
         self.controls_per_upper = rates.steps("upper", "control")
         self.controls_per_log = max(1, rates.steps("log", "physics") // self.physics_per_control)
         self.control_period = 1.0 / rates.control
-        self._sleep_gate = sleep_gate(self.physics_per_control, rates.control)
+        #: (period, window) in control steps (``arena.sleep_gate``); a tool may set another
+        self.sleep_gate = sleep_gate(self.physics_per_control, rates.control)
         self.controller = SwarmController(
             scene.robot_count,
             self.genome,
@@ -336,7 +337,7 @@ class Simulation:
     def may_fall_asleep(self, index: int) -> bool:
         """Whether robots at rest may start falling asleep in control step ``index``
         (``arena.sleep_gate``; always, when sleeping is off: nothing sleeps then)."""
-        period, window = self._sleep_gate
+        period, window = self.sleep_gate
         return not self.scene.physics.sleep or index % period < window
 
     def _step_physics(self, index: int) -> None:

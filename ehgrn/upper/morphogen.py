@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from ehgrn.upper import morphogen_kernels as kernels
 from ehgrn.upper import motifs
-from ehgrn.upper.motifs import Logic
+from ehgrn.upper.motifs import Logic, exp_in_place
 
 FloatArray = NDArray[np.float64]
 
@@ -105,12 +105,6 @@ def morphogen_steady(
     )
 
 
-def _exp(exponents: FloatArray) -> FloatArray:
-    """``exp`` of ``exponents`` in place (inf beyond the float range: a sigmoid of 0)."""
-    with np.errstate(over="ignore"):
-        return np.exp(exponents, out=exponents)
-
-
 class TargetTerms:
     """What the settled field of one genome (AND/OR gates) takes from the target protein p1
     (C,) alone: the exponentials (``morphogen_kernels``) of the regulations of g1..g3's
@@ -139,7 +133,7 @@ class TargetTerms:
         self.morphogen = (float(theta[12]), bool(logic[3] == Logic.OR))
         target_protein = np.asarray(target_protein, dtype=float)
         self.cells = target_protein.size
-        self.target_exponentials = _exp(
+        self.target_exponentials = exp_in_place(
             kernels.regulation_arguments(
                 target_protein,
                 np.arange(self.cells),
@@ -162,7 +156,7 @@ class TargetTerms:
         field would pay for it and not use it)."""
         self.uses += 1
         if self._free_field is None and self.uses > 1:
-            free = np.repeat(_exp(self.free_arguments.copy())[:, None], self.cells, axis=1)
+            free = np.repeat(exp_in_place(self.free_arguments.copy())[:, None], self.cells, axis=1)
             self._free_field = np.empty(self.cells)
             self.settle(np.arange(self.cells), free, self._free_field)
             self._free_field.flags.writeable = False
@@ -174,9 +168,9 @@ class TargetTerms:
         gates = kernels.gate_arguments(
             self.target_exponentials, cells, obstacle_exponentials, *self.gates, self.slope
         )
-        feedback = kernels.feedback_arguments(_exp(gates), *self.feedback, self.slope)
-        morphogen = kernels.morphogen_argument(_exp(feedback), *self.morphogen, self.slope)
-        kernels.finish_sigmoid(_exp(morphogen), cells, out)
+        feedback = kernels.feedback_arguments(exp_in_place(gates), *self.feedback, self.slope)
+        morphogen = kernels.morphogen_argument(exp_in_place(feedback), *self.morphogen, self.slope)
+        kernels.finish_sigmoid(exp_in_place(morphogen), cells, out)
 
 
 def morphogen_settled(obstacle_protein: FloatArray, terms: TargetTerms) -> FloatArray:
@@ -194,7 +188,7 @@ def morphogen_settled(obstacle_protein: FloatArray, terms: TargetTerms) -> Float
         morphogen = free.copy()
     if len(cells):
         arguments = terms.obstacle_arguments(obstacle_protein, cells)
-        terms.settle(cells, _exp(arguments), morphogen)
+        terms.settle(cells, exp_in_place(arguments), morphogen)
     return morphogen
 
 

@@ -29,6 +29,13 @@ class Logic(IntEnum):
     XOR = 2
 
 
+def exp_in_place(exponents: FloatArray) -> FloatArray:
+    """``exp`` of the float array ``exponents`` in place, returned (inf beyond the float
+    range, without a warning: a sigmoid of 0)."""
+    with np.errstate(over="ignore"):
+        return np.exp(exponents, out=exponents)
+
+
 def sigmoid(x: ArrayLike, theta: ArrayLike, slope: float) -> FloatArray:
     """Eq. 2: ``1 / (1 + exp(-slope (x - theta)))``, numerically safe for any input (an
     exponential beyond the float range is inf, and the sigmoid 0).
@@ -42,8 +49,8 @@ def sigmoid(x: ArrayLike, theta: ArrayLike, slope: float) -> FloatArray:
         if not isinstance(argument, np.ndarray) or argument.dtype != np.float64 or np.ndim(slope):
             return 1.0 / (np.exp(-(argument * slope)) + 1.0)
         argument *= slope
-        np.negative(argument, out=argument)
-        np.exp(argument, out=argument)
+    np.negative(argument, out=argument)
+    exp_in_place(argument)
     argument += 1.0
     np.divide(1.0, argument, out=argument)
     return argument
