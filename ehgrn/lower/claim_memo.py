@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ehgrn.lower.claims import ClaimRound, NeighbourClaims, SlotBook, claim_round
+from ehgrn.lower.messages import same_bits_arrays
 
 
 def _same_bits(first: object, second: object) -> bool:
@@ -24,9 +25,7 @@ def _same_bits(first: object, second: object) -> bool:
     if isinstance(first, np.ndarray) or isinstance(second, np.ndarray):
         if not (isinstance(first, np.ndarray) and isinstance(second, np.ndarray)):
             return False
-        if first.shape != second.shape or first.dtype != second.dtype:
-            return False
-        return first.tobytes() == second.tobytes()
+        return same_bits_arrays(first, second)
     if isinstance(first, SlotBook) or isinstance(second, SlotBook):
         return first is second
     return first == second

@@ -395,21 +395,26 @@ class SwarmController:
         )
 
     def _regenerate(self, leaders: NDArray[np.int64]) -> None:
+        """Each of ``leaders`` takes the pattern of what it knows now (a kept copy when its
+        inputs did not change); they take them at once, as one after another (each robot's
+        move to its new copy reads only its own claim)."""
         now = self._listened_at
         fresh = now - self.settings.message_memory - 1e-9
-        for robot in leaders:
+        indices = np.empty(len(leaders), dtype=np.int64)
+        for at, robot in enumerate(leaders):
             targets_known = self.target_stamps[robot] >= fresh
             obstacles_known = self.obstacle_stamps[robot] >= fresh
             if not self.settings.obstacles_in_upper_layer:
                 obstacles_known[:] = False
-            index = self._pattern_index(
+            indices[at] = self._pattern_index(
                 self.target_estimates[robot, targets_known],
                 self.obstacle_estimates[robot, obstacles_known],
                 int(round(self.robot_count_estimate[robot])),
                 np.flatnonzero(targets_known),
                 int(robot),
             )
-            self._hold(np.array([robot]), np.array([index]), np.array([now]))
+        if len(leaders):
+            self._hold(np.asarray(leaders, dtype=np.int64), indices, np.full(len(leaders), now))
         self._forget_unheld()
 
     def _forget_unheld(self) -> None:

@@ -108,9 +108,27 @@ def _stable_by(robots, edges, count):
 
 
 @numba.njit(cache=True)
+def edge_order(receivers, senders, count):
+    """The edges in a stable order by (receiver, sender) key (ids 0..count-1): by sender,
+    then by receiver, each a counting sort."""
+    return _stable_by(receivers, _stable_by(senders, np.arange(len(receivers)), count), count)
+
+
+@numba.njit(cache=True)
+def same_words(first, second):
+    """Whether two 1-D arrays of one length hold the same words (stops at the first
+    difference)."""
+    index, count = 0, len(first)
+    while index < count and first[index] == second[index]:
+        index += 1
+    return index == count
+
+
+@numba.njit(cache=True)
 def memory_plan(
     receivers,
     senders,
+    order,
     count,
     old_receivers,
     old_senders,
@@ -127,10 +145,9 @@ def memory_plan(
     order, and an entry heard before ``oldest`` s is dropped. Writes the new receivers,
     senders, heard times and each entry's source (an edge k >= 0 of the inbox, or ``-1 - i``
     for remembered entry i) into the first entries of the last four arrays (room for every
-    edge and every remembered entry); returns how many entries there are."""
+    edge and every remembered entry); returns how many entries there are. ``order``: the
+    edges by key (``edge_order``)."""
     edges = len(receivers)
-    # stable sort of the edges by (receiver, sender): by sender, then by receiver
-    order = _stable_by(receivers, _stable_by(senders, np.arange(edges), count), count)
     kept, position, old = 0, 0, 0
     new_key, old_key = np.int64(0), np.int64(0)
     while position < edges or old < len(old_receivers):
@@ -267,12 +284,16 @@ def newest_versions(
     best = np.full(count, -1, dtype=np.int64)
     best_stamp = np.empty(count)
     best_leader = np.empty(count, dtype=np.int64)
+    searched, looked_up, where = False, 0, 0  # the last version searched for in ids (most
+    # edges offer the one before them again)
     for edge in range(len(receivers)):
         robot, row = receivers[edge], rows[edge]
         if not active[robot] or len(ids) == 0:
             continue
         version = offered[row]
-        where = min(np.searchsorted(ids, version), len(ids) - 1)
+        if not searched or version != looked_up:
+            where = min(np.searchsorted(ids, version), len(ids) - 1)
+            searched, looked_up = True, version
         if ids[where] != version:
             continue
         stamp, leader = offered_stamps[row], leaders[where]

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from ehgrn.lower.message_kernels import (
     count_known,
+    edge_order,
     election_round,
     gather_known,
     memory_plan,
@@ -42,6 +43,7 @@ from ehgrn.lower.message_kernels import (
     merge_dense_sightings,
     merge_known_sightings,
     merge_rows,
+    same_words,
     subtree_sums,
 )
 
@@ -88,6 +90,22 @@ class GatheredFields(Mapping[str, NDArray]):
 
     def __len__(self) -> int:
         return len(self.outbox)
+
+
+def same_bits_arrays(first: NDArray, second: NDArray) -> bool:
+    """Whether two arrays have one shape, one dtype and the same bytes (NaN equal to the
+    same NaN, -0.0 unequal to 0.0), compared in place (``message_kernels.same_words``) and
+    not through copies of their bytes."""
+    if first.shape != second.shape or first.dtype != second.dtype:
+        return False
+    return bool(same_words(_words(first), _words(second)))
+
+
+def _words(array: NDArray) -> NDArray:
+    """``array``'s bytes as a 1-D array of words: 8-byte words where its items are 8 bytes,
+    else single bytes (a view of a contiguous array, no copy of its data)."""
+    flat = array.reshape(-1)
+    return flat.view(np.uint64) if array.dtype.itemsize == 8 else flat.view(np.uint8)
 
 
 def rows_of(fields: Mapping[str, NDArray], name: str) -> tuple[NDArray, NDArray[np.int64]]:
@@ -207,6 +225,7 @@ class NeighbourMemory:
         self.senders = np.zeros(0, dtype=np.int64)
         self.heard = np.zeros(0)
         self.values: dict[str, NDArray] = {}
+        self._order: tuple[NDArray, NDArray, NDArray] | None = None  # see _edge_order
 
     def __len__(self) -> int:
         return len(self.receivers)
@@ -232,6 +251,7 @@ class NeighbourMemory:
         kept = memory_plan(
             inbox.receivers,
             inbox.senders,
+            self._edge_order(inbox),
             self.robot_count,
             self.receivers,
             self.senders,
@@ -259,6 +279,20 @@ class NeighbourMemory:
                 merge_rows(merged, table, rows, old, source)
             values[name] = merged
         self.values = values
+
+    def _edge_order(self, inbox: Inbox) -> NDArray[np.int64]:
+        """The inbox's edges by (receiver, sender) (``message_kernels.edge_order``), sorted
+        again only when its links differ from the last inbox's: a swarm at rest hears over
+        the same links in the same order every round."""
+        last = self._order
+        if (
+            last is None
+            or not same_bits_arrays(inbox.receivers, last[0])
+            or not same_bits_arrays(inbox.senders, last[1])
+        ):
+            order = edge_order(inbox.receivers, inbox.senders, self.robot_count)
+            last = self._order = (inbox.receivers.copy(), inbox.senders.copy(), order)
+        return last[2]
 
     def forget(self, robots: NDArray[np.bool_]) -> None:
         """Drop what stopped robots remember and what was heard from them."""

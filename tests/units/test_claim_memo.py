@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 
 from ehgrn.lower import claims
-from ehgrn.lower.claim_memo import ClaimMemo
+from ehgrn.lower.claim_memo import ClaimMemo, _same_bits
 
 from .test_claims_kernels import _same, _scenario
 
@@ -140,3 +140,23 @@ def test_an_input_changed_in_place_after_the_round_is_seen():
     inputs[3][0] += 1  # the caller's current claims, changed in place
     _same(memo.claim_round(*inputs), claims.claim_round(*inputs))
     assert memo.recalled == 0
+
+
+def test_same_bits_compares_every_byte_of_any_layout():
+    """Arrays are the same when every byte is: one NaN equals itself, -0.0 is not 0.0, a
+    difference in the last byte counts, and a strided view compares as its values."""
+    values = np.array([1.0, np.nan, 0.0, 2.5])
+    assert _same_bits(values, values.copy())
+    signed = values.copy()
+    signed[2] = -0.0
+    assert not _same_bits(values, signed)
+    flags = np.zeros(9, dtype=bool)
+    flipped = flags.copy()
+    flipped[-1] = True
+    assert _same_bits(flags, flags.copy()) and not _same_bits(flags, flipped)
+    table = np.arange(12, dtype=np.int64).reshape(3, 4)
+    assert _same_bits(table[:, ::2], table[:, ::2].copy())
+    assert not _same_bits(table[:, ::2], table[:, 1::2])
+    assert not _same_bits(table, table.astype(np.int32))  # the same values, another dtype
+    assert not _same_bits(table, table.reshape(4, 3))
+    assert _same_bits(np.zeros((0, 2)), np.zeros((0, 2)))

@@ -6,7 +6,12 @@ inboxes, and the same rows winning the same ties."""
 import numpy as np
 import pytest
 
-from ehgrn.lower.message_kernels import memory_plan, newest_versions, subtree_sums
+from ehgrn.lower.message_kernels import (
+    edge_order,
+    memory_plan,
+    newest_versions,
+    subtree_sums,
+)
 from ehgrn.lower.messages import (
     NOBODY,
     Election,
@@ -272,10 +277,18 @@ def test_the_neighbour_memory_keeps_what_the_array_code_kept_round_after_round(s
     names = ("parent", "subtree", "position", "organising")
     memory = NeighbourMemory(robots, 0.15, names)
     reference = _MemoryByArrays(robots, 0.15, names)
+    links = None
     for round_index in range(30):
         now = 0.05 * round_index
-        edges = 0 if rng.random() < 0.2 else int(rng.integers(1, 4 * robots))
-        senders, receivers = _edges(rng, robots, edges)
+        if links is not None and rng.random() < 0.4:  # the last round's links again
+            senders, receivers = (side.copy() for side in links)
+            edges = len(senders)
+            if rng.random() < 0.5:  # but one receiver swapped for another robot
+                receivers[rng.integers(edges)] = rng.integers(robots)
+        else:
+            edges = 0 if rng.random() < 0.2 else int(rng.integers(1, 4 * robots))
+            senders, receivers = _edges(rng, robots, edges)
+        links = (senders, receivers) if edges else None
         outbox = {
             "parent": rng.integers(-1, robots, robots),
             "subtree": rng.integers(1, 5, robots).astype(float),
@@ -310,6 +323,7 @@ def test_an_entry_heard_exactly_at_the_horizon_is_kept_as_the_array_code_kept_it
     kept = memory_plan(
         np.array([0]),
         np.array([1]),
+        np.array([0]),
         3,
         np.array([1]),
         np.array([2]),
@@ -473,3 +487,12 @@ def test_a_nan_offer_heard_first_does_not_hide_a_newer_version_heard_after_it():
         receivers, rows, offered, stamps, ids, leaders, np.ones(1, bool), held
     )
     assert robots.tolist() == [0] and versions.tolist() == [1] and taken.tolist() == [2.0]
+
+
+def test_edge_order_is_the_stable_order_by_receiver_then_sender():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        edges = int(rng.integers(0, 60))
+        receivers, senders = rng.integers(0, 6, edges), rng.integers(0, 6, edges)
+        expected = np.lexsort((senders, receivers))  # lexsort is stable
+        assert edge_order(receivers, senders, 6).tolist() == expected.tolist()
