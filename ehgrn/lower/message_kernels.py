@@ -108,13 +108,6 @@ def _stable_by(robots, edges, count):
 
 
 @numba.njit(cache=True)
-def edge_order(receivers, senders, count):
-    """The edges in a stable order by (receiver, sender) key (ids 0..count-1): by sender,
-    then by receiver, each a counting sort."""
-    return _stable_by(receivers, _stable_by(senders, np.arange(len(receivers)), count), count)
-
-
-@numba.njit(cache=True)
 def same_words(first, second):
     """Whether two 1-D arrays of one length hold the same words (stops at the first
     difference)."""
@@ -128,7 +121,6 @@ def same_words(first, second):
 def memory_plan(
     receivers,
     senders,
-    order,
     count,
     old_receivers,
     old_senders,
@@ -145,9 +137,10 @@ def memory_plan(
     order, and an entry heard before ``oldest`` s is dropped. Writes the new receivers,
     senders, heard times and each entry's source (an edge k >= 0 of the inbox, or ``-1 - i``
     for remembered entry i) into the first entries of the last four arrays (room for every
-    edge and every remembered entry); returns how many entries there are. ``order``: the
-    edges by key (``edge_order``)."""
+    edge and every remembered entry); returns how many entries there are."""
     edges = len(receivers)
+    # stable sort of the edges by (receiver, sender): by sender, then by receiver
+    order = _stable_by(receivers, _stable_by(senders, np.arange(edges), count), count)
     kept, position, old = 0, 0, 0
     new_key, old_key = np.int64(0), np.int64(0)
     while position < edges or old < len(old_receivers):

@@ -35,7 +35,6 @@ from numpy.typing import NDArray
 
 from ehgrn.lower.message_kernels import (
     count_known,
-    edge_order,
     election_round,
     gather_known,
     memory_plan,
@@ -225,7 +224,6 @@ class NeighbourMemory:
         self.senders = np.zeros(0, dtype=np.int64)
         self.heard = np.zeros(0)
         self.values: dict[str, NDArray] = {}
-        self._order: tuple[NDArray, NDArray, NDArray] | None = None  # see _edge_order
 
     def __len__(self) -> int:
         return len(self.receivers)
@@ -251,7 +249,6 @@ class NeighbourMemory:
         kept = memory_plan(
             inbox.receivers,
             inbox.senders,
-            self._edge_order(inbox),
             self.robot_count,
             self.receivers,
             self.senders,
@@ -279,20 +276,6 @@ class NeighbourMemory:
                 merge_rows(merged, table, rows, old, source)
             values[name] = merged
         self.values = values
-
-    def _edge_order(self, inbox: Inbox) -> NDArray[np.int64]:
-        """The inbox's edges by (receiver, sender) (``message_kernels.edge_order``), sorted
-        again only when its links differ from the last inbox's: a swarm at rest hears over
-        the same links in the same order every round."""
-        last = self._order
-        if (
-            last is None
-            or not same_bits_arrays(inbox.receivers, last[0])
-            or not same_bits_arrays(inbox.senders, last[1])
-        ):
-            order = edge_order(inbox.receivers, inbox.senders, self.robot_count)
-            last = self._order = (inbox.receivers.copy(), inbox.senders.copy(), order)
-        return last[2]
 
     def forget(self, robots: NDArray[np.bool_]) -> None:
         """Drop what stopped robots remember and what was heard from them."""

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from ehgrn.lower.message_kernels import (
-    edge_order,
     memory_plan,
     newest_versions,
     subtree_sums,
@@ -323,7 +322,6 @@ def test_an_entry_heard_exactly_at_the_horizon_is_kept_as_the_array_code_kept_it
     kept = memory_plan(
         np.array([0]),
         np.array([1]),
-        np.array([0]),
         3,
         np.array([1]),
         np.array([2]),
@@ -487,12 +485,3 @@ def test_a_nan_offer_heard_first_does_not_hide_a_newer_version_heard_after_it():
         receivers, rows, offered, stamps, ids, leaders, np.ones(1, bool), held
     )
     assert robots.tolist() == [0] and versions.tolist() == [1] and taken.tolist() == [2.0]
-
-
-def test_edge_order_is_the_stable_order_by_receiver_then_sender():
-    rng = np.random.default_rng(3)
-    for _ in range(20):
-        edges = int(rng.integers(0, 60))
-        receivers, senders = rng.integers(0, 6, edges), rng.integers(0, 6, edges)
-        expected = np.lexsort((senders, receivers))  # lexsort is stable
-        assert edge_order(receivers, senders, 6).tolist() == expected.tolist()
