@@ -160,3 +160,11 @@ def test_same_bits_compares_every_byte_of_any_layout():
     assert not _same_bits(table, table.astype(np.int32))  # the same values, another dtype
     assert not _same_bits(table, table.reshape(4, 3))
     assert _same_bits(np.zeros((0, 2)), np.zeros((0, 2)))
+    long = np.arange(10_000, dtype=float)  # blocks of 4096 words: a difference in the last
+    changed = long.copy()
+    changed[-1] = np.nextafter(changed[-1], np.inf)
+    assert _same_bits(long, long.copy()) and not _same_bits(long, changed)
+    many = np.zeros(5000, dtype=bool)
+    late = many.copy()
+    late[4500] = True
+    assert not _same_bits(many, late)
