@@ -199,3 +199,41 @@ def test_robots_of_a_simulation_fall_asleep_only_in_the_sleep_gates_window():
         before = now
     assert len(onsets) >= 3
     assert all(index % period < window for index in onsets), onsets
+
+
+def _replayed(simulation, commands, mocaps, keep_awake):
+    """The loop's wheel commands (and mocap positions) replayed on a fresh ``MjData``."""
+    model = simulation.model
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, simulation.arena.spawn_key)
+    mujoco.mj_forward(model, data)
+    for index, (ctrl, mocap) in enumerate(zip(commands, mocaps, strict=True)):
+        data.ctrl[:] = ctrl
+        data.mocap_pos[:] = mocap
+        if keep_awake:
+            simulation.keep_awake(data, index)
+        mujoco.mj_step(model, data, simulation.physics_per_control)
+    return data
+
+
+def test_a_bare_replay_of_the_loops_commands_through_keep_awake_is_the_loops_physics():
+    """What ``tools/bench_sim.py`` compares the loop with: the same commands, woken and held
+    as the loop does (``Simulation.keep_awake``), give its physics bit for bit, robots falling
+    asleep included; written without waking, they do not."""
+    scene = dataclasses.replace(parse_scene(MINIMAL_SCENE), duration=12.0, seed=5)
+    simulation = Simulation(scene)
+    commands, mocaps, step = [], [], simulation.control_step
+
+    def recorded(index: int) -> None:
+        step(index)
+        commands.append(simulation.data.ctrl.copy())
+        mocaps.append(simulation.data.mocap_pos.copy())
+
+    simulation.control_step = recorded
+    simulation.run()
+    assert _asleep(simulation.arena, simulation.data).any()
+    replayed = _replayed(simulation, commands, mocaps, keep_awake=True)
+    assert replayed.qpos.tobytes() == simulation.data.qpos.tobytes()
+    assert replayed.tree_asleep.tolist() == simulation.data.tree_asleep.tolist()
+    unwoken = _replayed(simulation, commands, mocaps, keep_awake=False)
+    assert unwoken.qpos.tobytes() != simulation.data.qpos.tobytes()

@@ -164,8 +164,10 @@ def replay(
         data.ctrl[:] = ctrl
         if mocaps is not None:
             data.mocap_pos[:] = mocaps[offset]
-        hold = gate and not simulation.may_fall_asleep(first + offset)
-        simulation.arena.keep_commanded_awake(data, hold_resting=hold)
+        if gate:
+            simulation.keep_awake(data, first + offset)
+        else:
+            simulation.arena.keep_commanded_awake(data)
         if work is None:
             mujoco.mj_step(model, data, substeps)
         else:

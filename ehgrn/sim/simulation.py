@@ -340,13 +340,19 @@ class Simulation:
         period, window = self.sleep_gate
         return not self.scene.physics.sleep or index % period < window
 
+    def keep_awake(self, data: mujoco.MjData, index: int) -> None:
+        """Before the physics of control step ``index`` on ``data`` (its ``ctrl`` set): keep
+        the robots commanded to move awake, and outside the sleep gate's window the others
+        too (``Arena.keep_commanded_awake``). The loop and a bare replay of its commands
+        (``tools/bench_sim.py``) both call it."""
+        self.arena.keep_commanded_awake(data, hold_resting=not self.may_fall_asleep(index))
+
     def _step_physics(self, index: int) -> None:
         """Step the physics over control period ``index``. While a robot could reach an
         obstacle within it, step one physics step at a time and count robot-obstacle
         contacts after each; otherwise no contact is possible and one call does all the
-        steps. Robots commanded to move are kept awake first, and outside the sleep gate's
-        window the others too (``Arena.keep_commanded_awake``)."""
-        self.arena.keep_commanded_awake(self.data, hold_resting=not self.may_fall_asleep(index))
+        steps. Robots are kept awake first (``keep_awake``)."""
+        self.keep_awake(self.data, index)
         if not len(self.arena.obstacle_geoms) or not self._obstacle_within_reach():
             mujoco.mj_step(self.model, self.data, self.physics_per_control)
             self._obstacle_contacts_now = set()
