@@ -91,12 +91,20 @@ class GatheredFields(Mapping[str, NDArray]):
         return len(self.outbox)
 
 
+#: bytes from which ``same_bits_arrays`` compares in place: below, copying both arrays'
+#: bytes and comparing the copies is cheaper than the call (1.8 against 6.4 us at 320 bytes,
+#: 24 against 16 us at 160 kB; scratch measurement, interleaved)
+COMPARE_IN_PLACE_FROM = 64 * 1024
+
+
 def same_bits_arrays(first: NDArray, second: NDArray) -> bool:
     """Whether two arrays have one shape, one dtype and the same bytes (NaN equal to the
-    same NaN, -0.0 unequal to 0.0), compared in place (``message_kernels.same_words``) and
-    not through copies of their bytes."""
+    same NaN, -0.0 unequal to 0.0); large ones compared in place
+    (``message_kernels.same_words``), not through copies of their bytes."""
     if first.shape != second.shape or first.dtype != second.dtype:
         return False
+    if first.nbytes < COMPARE_IN_PLACE_FROM:
+        return first.tobytes() == second.tobytes()
     return bool(same_words(_words(first), _words(second)))
 
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from ehgrn.lower import claims
 from ehgrn.lower.claim_memo import ClaimMemo, _same_bits
+from ehgrn.lower.messages import COMPARE_IN_PLACE_FROM
 
 from .test_claims_kernels import _same, _scenario
 
@@ -160,11 +161,14 @@ def test_same_bits_compares_every_byte_of_any_layout():
     assert not _same_bits(table, table.astype(np.int32))  # the same values, another dtype
     assert not _same_bits(table, table.reshape(4, 3))
     assert _same_bits(np.zeros((0, 2)), np.zeros((0, 2)))
+    assert COMPARE_IN_PLACE_FROM <= 80_000  # the arrays below are compared in place
     long = np.arange(10_000, dtype=float)  # blocks of 4096 words: a difference in the last
     changed = long.copy()
     changed[-1] = np.nextafter(changed[-1], np.inf)
     assert _same_bits(long, long.copy()) and not _same_bits(long, changed)
-    many = np.zeros(5000, dtype=bool)
+    signed = np.zeros(10_000)
+    assert not _same_bits(signed, -signed)  # -0.0 in place too
+    many = np.zeros(80_000, dtype=bool)  # single bytes
     late = many.copy()
-    late[4500] = True
-    assert not _same_bits(many, late)
+    late[79_999] = True
+    assert _same_bits(many, many.copy()) and not _same_bits(many, late)
