@@ -201,8 +201,9 @@ def test_robots_of_a_simulation_fall_asleep_only_in_the_sleep_gates_window():
     assert all(index % period < window for index in onsets), onsets
 
 
-def _replayed(simulation, commands, mocaps, keep_awake):
-    """The loop's wheel commands (and mocap positions) replayed on a fresh ``MjData``."""
+def _replayed(simulation, commands, mocaps, keep_awake, gate=True):
+    """The loop's wheel commands (and mocap positions) replayed on a fresh ``MjData``: woken
+    and held as the loop does (``keep_awake``), woken only (``gate`` off), or not at all."""
     model = simulation.model
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, simulation.arena.spawn_key)
@@ -210,8 +211,10 @@ def _replayed(simulation, commands, mocaps, keep_awake):
     for index, (ctrl, mocap) in enumerate(zip(commands, mocaps, strict=True)):
         data.ctrl[:] = ctrl
         data.mocap_pos[:] = mocap
-        if keep_awake:
+        if keep_awake and gate:
             simulation.keep_awake(data, index)
+        elif keep_awake:
+            simulation.arena.keep_commanded_awake(data)
         mujoco.mj_step(model, data, simulation.physics_per_control)
     return data
 
@@ -219,7 +222,7 @@ def _replayed(simulation, commands, mocaps, keep_awake):
 def test_a_bare_replay_of_the_loops_commands_through_keep_awake_is_the_loops_physics():
     """What ``tools/bench_sim.py`` compares the loop with: the same commands, woken and held
     as the loop does (``Simulation.keep_awake``), give its physics bit for bit, robots falling
-    asleep included; written without waking, they do not."""
+    asleep included; woken without the sleep gate's hold, or not woken, they do not."""
     scene = dataclasses.replace(parse_scene(MINIMAL_SCENE), duration=12.0, seed=5)
     simulation = Simulation(scene)
     commands, mocaps, step = [], [], simulation.control_step
@@ -235,5 +238,7 @@ def test_a_bare_replay_of_the_loops_commands_through_keep_awake_is_the_loops_phy
     replayed = _replayed(simulation, commands, mocaps, keep_awake=True)
     assert replayed.qpos.tobytes() == simulation.data.qpos.tobytes()
     assert replayed.tree_asleep.tolist() == simulation.data.tree_asleep.tolist()
+    ungated = _replayed(simulation, commands, mocaps, keep_awake=True, gate=False)
+    assert ungated.qpos.tobytes() != simulation.data.qpos.tobytes()
     unwoken = _replayed(simulation, commands, mocaps, keep_awake=False)
     assert unwoken.qpos.tobytes() != simulation.data.qpos.tobytes()

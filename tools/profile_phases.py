@@ -22,7 +22,7 @@ from bench_sim import _case, warm_up
 import ehgrn.lower.controller as controller_module
 from ehgrn.sim.simulation import Simulation
 
-#: (owner, method) pairs timed, the owner named as in the table
+#: the methods timed, by owner (named as in the table)
 PHASES = {
     "simulation": (
         "control_step",
@@ -58,12 +58,12 @@ class PhaseClock:
     """Accumulated wall time (s) and calls of wrapped callables, from step ``first`` on."""
 
     def __init__(self, first: int) -> None:
-        self.first, self.step = first, 0
+        self.first, self.step = first, -1  # -1: before the loop (not counted)
         self.seconds: defaultdict[str, float] = defaultdict(float)
         self.calls: Counter[str] = Counter()
 
     def wrap(self, function: Callable, label: str) -> Callable:
-        def timed(*arguments, **keywords):
+        def timed(*arguments: object, **keywords: object) -> object:
             started = time.perf_counter()
             try:
                 return function(*arguments, **keywords)
@@ -75,8 +75,9 @@ class PhaseClock:
         return timed
 
 
-def instrument(simulation: Simulation, clock: PhaseClock) -> None:
-    """Wrap ``simulation``'s phases with ``clock`` (the simulation's own step counts steps)."""
+def instrument(simulation: Simulation, clock: PhaseClock) -> Callable[[], None]:
+    """Wrap ``simulation``'s phases with ``clock`` (its control step sets the clock's step);
+    returns what puts the controller module's functions back."""
     owners = {
         "simulation": simulation,
         "controller": simulation.controller,
@@ -94,9 +95,9 @@ def instrument(simulation: Simulation, clock: PhaseClock) -> None:
         for method in methods:
             label = f"{owner_name}.{method}"
             setattr(owner, method, clock.wrap(getattr(owner, method), label))
-    for name in FUNCTIONS:
-        wrapped = clock.wrap(getattr(controller_module, name), name)
-        setattr(controller_module, name, wrapped)
+    originals = {name: getattr(controller_module, name) for name in FUNCTIONS}
+    for name, function in originals.items():
+        setattr(controller_module, name, clock.wrap(function, name))
     step = simulation.control_step
 
     def counted(index: int) -> None:
@@ -104,6 +105,12 @@ def instrument(simulation: Simulation, clock: PhaseClock) -> None:
         step(index)
 
     simulation.control_step = counted
+
+    def restore() -> None:
+        for name, function in originals.items():
+            setattr(controller_module, name, function)
+
+    return restore
 
 
 def main() -> None:
@@ -117,9 +124,14 @@ def main() -> None:
         replace(_case(kind, int(count), float(seconds)), duration=float(seconds))
     )
     clock = PhaseClock(arguments.from_step)
-    instrument(simulation, clock)
-    simulation.run()
+    restore = instrument(simulation, clock)
+    try:
+        simulation.run()
+    finally:
+        restore()
     steps = clock.calls["simulation.control_step"]
+    if steps == 0:
+        parser.error(f"--from-step {arguments.from_step}: the case has fewer control steps")
     total = clock.seconds["simulation.control_step"]
     print(
         f"{arguments.case}: {steps} control steps from step {arguments.from_step}, "

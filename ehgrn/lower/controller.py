@@ -396,8 +396,8 @@ class SwarmController:
 
     def _regenerate(self, leaders: NDArray[np.int64]) -> None:
         """Each of ``leaders`` takes the pattern of what it knows now (a kept copy when its
-        inputs did not change); they take them at once, as one after another (each robot's
-        move to its new copy reads only its own claim)."""
+        inputs did not change). They take them in one ``_hold``, which equals one after
+        another: a robot's move to its new copy reads only its own claim and copy."""
         now = self._listened_at
         fresh = now - self.settings.message_memory - 1e-9
         indices = np.empty(len(leaders), dtype=np.int64)
@@ -413,8 +413,7 @@ class SwarmController:
                 np.flatnonzero(targets_known),
                 int(robot),
             )
-        if len(leaders):
-            self._hold(np.asarray(leaders, dtype=np.int64), indices, np.full(len(leaders), now))
+        self._hold(leaders, indices, np.full(len(leaders), now))
         self._forget_unheld()
 
     def _forget_unheld(self) -> None:

@@ -111,8 +111,8 @@ def _stable_by(robots, edges, count):
 def same_words(first, second):
     """Whether two 1-D arrays of one length of unsigned words hold the same words: the
     differences (xor) of a block of 4096 words or-ed together, so that the compiler can
-    vectorise the block, and no further block once one differs (two thirds of the time
-    of comparing copies of their bytes, at the claim round's inputs at rest)."""
+    vectorise the block, and no further block once one differs (two thirds of the time of
+    comparing copies of their bytes, on arrays of 19000 words)."""
     for start in range(0, len(first), 4096):
         difference = np.uint64(0)
         for index in range(start, min(start + 4096, len(first))):

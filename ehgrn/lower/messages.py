@@ -91,26 +91,31 @@ class GatheredFields(Mapping[str, NDArray]):
         return len(self.outbox)
 
 
-#: bytes from which ``same_bits_arrays`` compares in place: below, copying both arrays'
-#: bytes and comparing the copies is cheaper than the call (1.8 against 6.4 us at 320 bytes,
-#: 24 against 16 us at 160 kB; scratch measurement, interleaved)
+#: bytes from which ``same_bits_arrays`` compares in place; below, comparing copies of both
+#: arrays' bytes is cheaper than the compiled call (scratch measurement, interleaved)
 COMPARE_IN_PLACE_FROM = 64 * 1024
 
 
 def same_bits_arrays(first: NDArray, second: NDArray) -> bool:
     """Whether two arrays have one shape, one dtype and the same bytes (NaN equal to the
-    same NaN, -0.0 unequal to 0.0); large ones compared in place
-    (``message_kernels.same_words``), not through copies of their bytes."""
+    same NaN, -0.0 unequal to 0.0): contiguous ones from ``COMPARE_IN_PLACE_FROM`` bytes on
+    in place (``message_kernels.same_words``), the others through copies of their bytes."""
     if first.shape != second.shape or first.dtype != second.dtype:
         return False
-    if first.nbytes < COMPARE_IN_PLACE_FROM:
+    in_place = (
+        first.nbytes >= COMPARE_IN_PLACE_FROM
+        and not first.dtype.hasobject
+        and first.flags.c_contiguous
+        and second.flags.c_contiguous
+    )
+    if not in_place:
         return first.tobytes() == second.tobytes()
     return bool(same_words(_words(first), _words(second)))
 
 
 def _words(array: NDArray) -> NDArray:
-    """``array``'s bytes as a 1-D array of words: 8-byte words where its items are 8 bytes,
-    else single bytes (a view of a contiguous array, no copy of its data)."""
+    """A C-contiguous array's bytes as a 1-D view of words: 8-byte words where its items
+    are 8 bytes, else single bytes."""
     flat = array.reshape(-1)
     return flat.view(np.uint64) if array.dtype.itemsize == 8 else flat.view(np.uint8)
 
@@ -232,6 +237,8 @@ class NeighbourMemory:
         self.senders = np.zeros(0, dtype=np.int64)
         self.heard = np.zeros(0)
         self.values: dict[str, NDArray] = {}
+        # the last inbox's links and fields, while every entry came from it (see _repeats)
+        self._last: tuple[NDArray, NDArray, list[tuple[NDArray, NDArray]]] | None = None
 
     def __len__(self) -> int:
         return len(self.receivers)
@@ -242,6 +249,7 @@ class NeighbourMemory:
         sorted by key (``message_kernels.memory_plan``)."""
         oldest = now - self.memory - 1e-9
         if len(inbox) == 0:
+            self._last = None
             fresh = self.heard >= oldest
             if not fresh.all():
                 self.receivers, self.senders, self.heard = (
@@ -250,6 +258,10 @@ class NeighbourMemory:
                     self.heard[fresh],
                 )
                 self.values = {name: value[fresh] for name, value in self.values.items()}
+            return
+        fields = [rows_of(inbox.fields, name) for name in self.names]
+        if self._repeats(inbox, fields):
+            self.heard = np.full(len(self.heard), now)
             return
         size = len(inbox) + len(self)
         receivers, senders = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64)
@@ -271,8 +283,7 @@ class NeighbourMemory:
         self.receivers, self.senders, self.heard = receivers[:kept], senders[:kept], heard[:kept]
         source = source[:kept]
         values = {}
-        for name in self.names:
-            table, rows = rows_of(inbox.fields, name)
+        for name, (table, rows) in zip(self.names, fields, strict=True):
             old = self.values.get(name)
             if old is None:
                 old = np.zeros((0,) + table.shape[1:], table.dtype)
@@ -284,9 +295,36 @@ class NeighbourMemory:
                 merge_rows(merged, table, rows, old, source)
             values[name] = merged
         self.values = values
+        every_entry_heard = kept == 0 or source.min() >= 0
+        self._last = (inbox.receivers, inbox.senders, fields) if every_entry_heard else None
+
+    def _repeats(self, inbox: Inbox, fields: list[tuple[NDArray, NDArray]]) -> bool:
+        """Whether ``inbox`` is the last one again (the same links in the same order, every
+        field's broadcast table and rows bit for bit) while every entry came from that one:
+        the update would then give every entry again, heard now (a swarm at rest; the
+        radio's arrays are fresh each round and never changed after)."""
+        last = self._last
+        if last is None or len(fields) != len(last[2]):
+            return False
+        receivers, senders, last_fields = last
+        if not (
+            same_bits_arrays(inbox.receivers, receivers)
+            and same_bits_arrays(inbox.senders, senders)
+        ):
+            return False
+        checked: list[tuple[NDArray, NDArray]] = []  # rows already found equal
+        for (table, rows), (last_table, last_rows) in zip(fields, last_fields, strict=True):
+            if not same_bits_arrays(table, last_table):
+                return False
+            if not any(rows is seen and last_rows is seen_last for seen, seen_last in checked):
+                if not same_bits_arrays(rows, last_rows):
+                    return False
+                checked.append((rows, last_rows))
+        return True
 
     def forget(self, robots: NDArray[np.bool_]) -> None:
         """Drop what stopped robots remember and what was heard from them."""
+        self._last = None
         keep = ~robots[self.receivers] & ~robots[self.senders]
         self.receivers, self.senders, self.heard = (
             self.receivers[keep],

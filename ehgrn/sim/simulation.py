@@ -343,8 +343,8 @@ class Simulation:
     def keep_awake(self, data: mujoco.MjData, index: int) -> None:
         """Before the physics of control step ``index`` on ``data`` (its ``ctrl`` set): keep
         the robots commanded to move awake, and outside the sleep gate's window the others
-        too (``Arena.keep_commanded_awake``). The loop and a bare replay of its commands
-        (``tools/bench_sim.py``) both call it."""
+        too (``Arena.keep_commanded_awake``). The loop calls it, and so does a bare replay
+        of its commands, to give the same physics."""
         self.arena.keep_commanded_awake(data, hold_resting=not self.may_fall_asleep(index))
 
     def _step_physics(self, index: int) -> None:

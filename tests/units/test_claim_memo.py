@@ -172,3 +172,14 @@ def test_same_bits_compares_every_byte_of_any_layout():
     late = many.copy()
     late[79_999] = True
     assert _same_bits(many, many.copy()) and not _same_bits(many, late)
+    rng = np.random.default_rng(3)
+    singles = rng.random(40_000).astype(np.float32)  # large, neither contiguous nor 8-byte
+    for view in (singles[::2], singles[::-1], np.broadcast_to(singles[:1], (40_000,))):
+        assert _same_bits(view, view.copy())
+        changed = view.copy()
+        changed[-1] += 1.0
+        assert not _same_bits(view, changed)
+    doubles = rng.random((300, 100))
+    assert _same_bits(np.asfortranarray(doubles), doubles.copy())
+    waves = doubles[:, :50] + 1j * doubles[:, 50:]
+    assert _same_bits(waves, waves.copy()) and not _same_bits(waves, waves.conj())

@@ -6,11 +6,7 @@ inboxes, and the same rows winning the same ties."""
 import numpy as np
 import pytest
 
-from ehgrn.lower.message_kernels import (
-    memory_plan,
-    newest_versions,
-    subtree_sums,
-)
+from ehgrn.lower.message_kernels import memory_plan, newest_versions, subtree_sums
 from ehgrn.lower.messages import (
     NOBODY,
     Election,
@@ -86,6 +82,15 @@ class _MemoryByArrays:
         self.receivers, self.senders = self.receivers[fresh], self.senders[fresh]
         self.heard = self.heard[fresh]
         self.values = {name: value[fresh] for name, value in self.values.items()}
+
+    def forget(self, robots):
+        keep = ~robots[self.receivers] & ~robots[self.senders]
+        self.receivers, self.senders, self.heard = (
+            self.receivers[keep],
+            self.senders[keep],
+            self.heard[keep],
+        )
+        self.values = {name: value[keep] for name, value in self.values.items()}
 
     def _merge(self, inbox, now):
         keys = inbox.receivers * self.robot_count + inbox.senders
@@ -276,24 +281,36 @@ def test_the_neighbour_memory_keeps_what_the_array_code_kept_round_after_round(s
     names = ("parent", "subtree", "position", "organising")
     memory = NeighbourMemory(robots, 0.15, names)
     reference = _MemoryByArrays(robots, 0.15, names)
-    links = None
-    for round_index in range(30):
+    links, outbox, repeats = None, None, 0
+    for round_index in range(60):
         now = 0.05 * round_index
-        if links is not None and rng.random() < 0.4:  # the last round's links again
+        again = links is not None and rng.random() < 0.6  # the last round's links again
+        if again:
             senders, receivers = (side.copy() for side in links)
             edges = len(senders)
-            if rng.random() < 0.5:  # but one receiver swapped for another robot
-                receivers[rng.integers(edges)] = rng.integers(robots)
+            if rng.random() < 0.25:  # but one receiver moved to another robot
+                edge = rng.integers(edges)
+                receivers[edge] = (senders[edge] + rng.integers(1, robots)) % robots
         else:
             edges = 0 if rng.random() < 0.2 else int(rng.integers(1, 4 * robots))
             senders, receivers = _edges(rng, robots, edges)
         links = (senders, receivers) if edges else None
-        outbox = {
-            "parent": rng.integers(-1, robots, robots),
-            "subtree": rng.integers(1, 5, robots).astype(float),
-            "position": rng.random((robots, 2)),
-            "organising": rng.random(robots) < 0.5,
-        }
+        if not (again and rng.random() < 0.7):  # else the same broadcasts again (at rest)
+            outbox = {
+                "parent": rng.integers(-1, robots, robots),
+                "subtree": rng.integers(1, 5, robots).astype(float),
+                "position": rng.random((robots, 2)),
+                "organising": rng.random(robots) < 0.5,
+            }
+        else:
+            outbox = {name: value.copy() for name, value in outbox.items()}
+            repeats += 1
+            if rng.random() < 0.2:  # one bit of one broadcast changed
+                outbox["subtree"][rng.integers(robots)] += 1.0
+        if rng.random() < 0.1:
+            stopped = rng.random(robots) < 0.1
+            memory.forget(stopped)
+            reference.forget(stopped)
         inbox = (
             Inbox(senders, receivers, GatheredFields(outbox, senders)) if edges else Inbox.empty()
         )
@@ -306,6 +323,7 @@ def test_the_neighbour_memory_keeps_what_the_array_code_kept_round_after_round(s
             _same(value, reference.values[name])
         keys = memory.receivers * robots + memory.senders
         assert np.all(np.diff(keys) > 0)  # one entry per key, in key order
+    assert repeats > 5  # the memory met the same inbox again
 
 
 def test_the_neighbour_memory_takes_the_first_of_repeated_messages_from_a_plain_inbox():
@@ -485,3 +503,24 @@ def test_a_nan_offer_heard_first_does_not_hide_a_newer_version_heard_after_it():
         receivers, rows, offered, stamps, ids, leaders, np.ones(1, bool), held
     )
     assert robots.tolist() == [0] and versions.tolist() == [1] and taken.tolist() == [2.0]
+
+
+def test_the_same_inbox_after_a_robot_stopped_brings_its_links_back():
+    """The memory answers a repeated inbox from what it holds only while it holds every link
+    of that inbox: after ``forget``, the same inbox again is merged, not skipped."""
+    robots, names = 6, ("subtree",)
+    senders, receivers = _edges(np.random.default_rng(1), robots, 20)
+    outbox = {"subtree": np.arange(robots, dtype=float)}
+    memory, reference = NeighbourMemory(robots, 1.0, names), _MemoryByArrays(robots, 1.0, names)
+    stopped = np.zeros(robots, dtype=bool)
+    stopped[receivers[0]] = True
+    for now, forget in ((0.0, False), (0.05, True), (0.1, False)):
+        if forget:
+            memory.forget(stopped)
+            reference.forget(stopped)
+        inbox = Inbox(senders.copy(), receivers.copy(), GatheredFields(outbox, senders))
+        memory.update(inbox, now)
+        reference.update(inbox, now)
+    _same(memory.receivers, reference.receivers)
+    _same(memory.heard, reference.heard)
+    _same(memory.values["subtree"], reference.values["subtree"])
