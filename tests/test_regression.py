@@ -1,6 +1,7 @@
 """Regression suite: every shipped scene runs headless and must meet its thresholds and stay
-within tolerance of its golden metrics (tests/golden/metrics.json, rewritten only by
-tools/update_goldens.py in a commit that says why)."""
+within tolerance of its golden metrics (tests/golden/metrics.json: per key the envelope of
+runs on each of numpy's SIMD paths, rewritten only by tools/update_goldens.py in a commit that
+says why)."""
 
 import json
 
@@ -11,8 +12,9 @@ from ehgrn.contrast import fig5_contrast
 from ehgrn.jobs import run_job
 from ehgrn.metrics import largest_gaps
 from ehgrn.observers.metrics_observer import MetricsObserver
-from ehgrn.regression import GOLDEN_TOLERANCES, golden_view, within_tolerance
+from ehgrn.regression import GOLDEN_TOLERANCES, golden_view, within_envelope
 from ehgrn.scene import load_scene
+from ehgrn.sim.arena import BODY_RADIUS
 from ehgrn.sim.simulation import Simulation
 
 from .conftest import ROOT, SCENES
@@ -48,8 +50,13 @@ def test_scene_meets_its_thresholds(name, scene_metrics):
     assert metrics["robot_collisions"] == 0
     assert metrics["max_speed"] <= scene.max_speed
     assert metrics["pattern_count"] == EXPECTED_PATTERNS.get(name, 1)
-    if scene.obstacles:
+    if scene.obstacles and scene.safety:
         assert metrics["min_obstacle_clearance"] > 0, "no robot touches an obstacle"
+    elif scene.obstacles:
+        # the paper's lower layer alone (Fig. 5a) grazes the obstacle on some seeds and
+        # floating-point paths (docs/testing.md); its repulsion (Eq. 14) still keeps every
+        # robot's centre out of the obstacle
+        assert metrics["min_obstacle_clearance"] > -BODY_RADIUS
     else:
         assert metrics["min_obstacle_clearance"] is None
 
@@ -61,9 +68,21 @@ def test_scene_stays_near_its_golden_metrics(name, scene_metrics):
     drifted = {
         key: (metrics[key], GOLDEN[name][key])
         for key in GOLDEN_TOLERANCES
-        if not within_tolerance(key, metrics[key], GOLDEN[name][key])
+        if not within_envelope(key, metrics[key], GOLDEN[name][key])
     }
-    assert not drifted, f"{name}: (now, golden) outside tolerance: {drifted}"
+    assert not drifted, f"{name}: (now, golden envelope) outside tolerance: {drifted}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [5, 6])
+def test_the_safety_layer_keeps_fig5a_off_the_obstacle_where_the_lower_layer_alone_touches(seed):
+    """Seeds 5 and 6 of Fig. 5a touch the obstacle with the lower layer alone (on this
+    machine's AVX-512 path: docs/testing.md); with the safety layer no robot does."""
+    metrics = run_job(
+        SCENES / "fig5a_lower_layer_only.toml", overrides={"seed": seed, "swarm.safety": True}
+    )
+    assert metrics["obstacle_contacts"] == 0
+    assert metrics["min_obstacle_clearance"] > 0
 
 
 @pytest.mark.slow
