@@ -110,15 +110,20 @@ def _stable_by(robots, edges, count):
 @numba.njit(cache=True)
 def same_words(first, second):
     """Whether two 1-D arrays of one length of unsigned words hold the same words: the
-    differences (xor) of a block of 4096 words or-ed together, so that the compiler can
-    vectorise the block, and no further block once one differs (two thirds of the time of
-    comparing copies of their bytes, on arrays of 19000 words)."""
-    for start in range(0, len(first), 4096):
+    differences (xor) of a block of 4096 words or-ed together, and no further block once one
+    differs. Each block is a slice looped over from 0 to its length, which the compiler
+    vectorises; a loop bounded by ``min(start + 4096, len(first))`` it did not (15 against 140
+    us on 38000 words out of cache: ``tools/bench_same_bits.py``)."""
+    start = 0
+    while start < len(first):
+        stop = min(start + 4096, len(first))
+        first_block, second_block = first[start:stop], second[start:stop]
         difference = np.uint64(0)
-        for index in range(start, min(start + 4096, len(first))):
-            difference |= first[index] ^ second[index]
+        for index in range(len(first_block)):
+            difference |= first_block[index] ^ second_block[index]
         if difference:
             return False
+        start = stop
     return True
 
 

@@ -6,7 +6,7 @@ inboxes, and the same rows winning the same ties."""
 import numpy as np
 import pytest
 
-from ehgrn.lower.message_kernels import memory_plan, newest_versions, subtree_sums
+from ehgrn.lower.message_kernels import memory_plan, newest_versions, same_words, subtree_sums
 from ehgrn.lower.messages import (
     NOBODY,
     Election,
@@ -524,3 +524,14 @@ def test_the_same_inbox_after_a_robot_stopped_brings_its_links_back():
     _same(memory.receivers, reference.receivers)
     _same(memory.heard, reference.heard)
     _same(memory.values["subtree"], reference.values["subtree"])
+
+
+@pytest.mark.parametrize("length", [1, 4095, 4096, 4097, 8192, 10_001])
+def test_same_words_finds_a_difference_in_any_block_and_at_its_edges(length):
+    words = np.arange(length, dtype=np.uint64)
+    assert same_words(words, words.copy())
+    for index in {0, min(4095, length - 1), min(4096, length - 1), length - 1}:
+        changed = words.copy()
+        changed[index] ^= np.uint64(1) << np.uint64(63)
+        assert not same_words(words, changed), index
+    assert same_words(words[:0], words[:0])
