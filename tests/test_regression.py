@@ -3,7 +3,11 @@ within tolerance of its golden metrics (tests/golden/metrics.json: per key the e
 runs on each of numpy's SIMD paths, rewritten only by tools/update_goldens.py in a commit that
 says why)."""
 
+import importlib.util
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -38,6 +42,35 @@ def scene_metrics():
 
 def test_every_scene_has_a_golden_record():
     assert sorted(GOLDEN) == SCENE_NAMES
+    for name, envelopes in GOLDEN.items():
+        assert sorted(envelopes) == sorted(GOLDEN_TOLERANCES), name
+        for key, envelope in envelopes.items():
+            assert (envelope["low"] is None) == (envelope["high"] is None), (name, key)
+            assert envelope["low"] is None or envelope["low"] <= envelope["high"], (name, key)
+
+
+def test_the_goldens_tool_walks_numpys_simd_paths_from_the_top_to_the_baseline():
+    spec = importlib.util.spec_from_file_location("goldens", ROOT / "tools" / "update_goldens.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    paths = tool.simd_paths()
+    assert paths[0] == []
+    for shorter, longer in zip(paths, paths[1:], strict=False):
+        assert len(longer) == len(shorter) + 1 and longer[1:] == shorter
+    found = subprocess.run(
+        [sys.executable, "-c", _FOUND_TARGETS],
+        env=dict(os.environ, NPY_DISABLE_CPU_FEATURES=" ".join(paths[-1])),
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    assert found == []  # the last path is numpy's baseline
+
+
+_FOUND_TARGETS = (
+    "from numpy._core._multiarray_umath import __cpu_dispatch__ as d, __cpu_features__ as f;"
+    "print(*[t for t in d if f.get(t)])"
+)
 
 
 @pytest.mark.slow

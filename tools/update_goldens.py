@@ -30,7 +30,10 @@ SCENES = sorted((ROOT / "scenes").glob("*.toml"))
 def simd_paths() -> list[list[str]]:
     """For each SIMD path, the dispatch targets to switch off to reach it: none first, then
     the found targets from the top down, to numpy's baseline."""
-    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    except ImportError:  # numpy < 2
+        from numpy.core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
     found = [target for target in __cpu_dispatch__ if __cpu_features__.get(target)]
     return [found[len(found) - off :] for off in range(len(found) + 1)]
@@ -40,12 +43,13 @@ def run_on_path(disabled: list[str]) -> dict:
     """Every scene's golden view, from a child process on that SIMD path."""
     environment = dict(os.environ, NPY_DISABLE_CPU_FEATURES=" ".join(disabled))
     child = subprocess.run(
-        [sys.executable, __file__, "--one-path"],
-        env=environment,
-        capture_output=True,
-        text=True,
-        check=True,
+        [sys.executable, __file__, "--one-path"], env=environment, capture_output=True, text=True
     )
+    if child.returncode != 0:
+        raise SystemExit(
+            f"update_goldens: the run with {' '.join(disabled) or 'nothing'} switched off "
+            f"failed:\n{child.stderr}"
+        )
     return json.loads(child.stdout)
 
 
