@@ -526,6 +526,39 @@ def test_the_same_inbox_after_a_robot_stopped_brings_its_links_back():
     _same(memory.values["subtree"], reference.values["subtree"])
 
 
+def test_the_same_links_and_broadcasts_read_through_other_rows_are_merged_again():
+    """An inbox is a repeat only if each edge reads the same broadcast row: the same links
+    and tables with other rows (say, an outbox of the working robots in another order) are
+    merged again."""
+    robots, names = 6, ("subtree",)
+    senders, receivers = _edges(np.random.default_rng(2), robots, 20)
+    outbox = {"subtree": np.arange(robots, dtype=float)}
+    memory, reference = NeighbourMemory(robots, 1.0, names), _MemoryByArrays(robots, 1.0, names)
+    for now, rows in ((0.0, senders), (0.05, (senders + 1) % robots)):
+        inbox = Inbox(senders.copy(), receivers.copy(), GatheredFields(outbox, rows))
+        memory.update(inbox, now)
+        reference.update(inbox, now)
+    _same(memory.values["subtree"], reference.values["subtree"])
+    _same(memory.heard, reference.heard)
+
+
+def test_the_same_inbox_after_a_silent_round_that_outlived_the_memory_is_heard_again():
+    """A round with nothing heard can let every entry expire; the last inbox again must then
+    be merged (every link back), not answered from the emptied memory."""
+    robots, names = 6, ("subtree",)
+    senders, receivers = _edges(np.random.default_rng(4), robots, 20)
+    outbox = {"subtree": np.arange(robots, dtype=float)}
+    memory, reference = NeighbourMemory(robots, 0.1, names), _MemoryByArrays(robots, 0.1, names)
+    for now, heard in ((0.0, True), (0.2, False), (0.25, True)):
+        inbox = Inbox(senders.copy(), receivers.copy(), GatheredFields(outbox, senders))
+        memory.update(inbox if heard else Inbox.empty(), now)
+        reference.update(inbox if heard else Inbox.empty(), now)
+    assert len(memory) > 0
+    _same(memory.receivers, reference.receivers)
+    _same(memory.heard, reference.heard)
+    _same(memory.values["subtree"], reference.values["subtree"])
+
+
 @pytest.mark.parametrize("length", [1, 4095, 4096, 4097, 8192, 10_001])
 def test_same_words_finds_a_difference_in_any_block_and_at_its_edges(length):
     words = np.arange(length, dtype=np.uint64)
