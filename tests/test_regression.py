@@ -3,7 +3,6 @@ within tolerance of its golden metrics (tests/golden/metrics.json: per key the e
 runs on each of numpy's SIMD paths, rewritten only by tools/update_goldens.py in a commit that
 says why)."""
 
-import importlib.util
 import json
 import os
 import subprocess
@@ -50,27 +49,19 @@ def test_every_scene_has_a_golden_record():
 
 
 def test_the_goldens_tool_walks_numpys_simd_paths_from_the_top_to_the_baseline():
-    spec = importlib.util.spec_from_file_location("goldens", ROOT / "tools" / "update_goldens.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
-    paths = tool.simd_paths()
+    tool = [sys.executable, str(ROOT / "tools" / "update_goldens.py"), "--paths"]
+
+    def paths_with(disabled: list[str]) -> list[list[str]]:
+        environment = dict(os.environ, NPY_DISABLE_CPU_FEATURES=" ".join(disabled))
+        return json.loads(
+            subprocess.run(tool, env=environment, capture_output=True, text=True, check=True).stdout
+        )
+
+    paths = paths_with([])
     assert paths[0] == []
     for shorter, longer in zip(paths, paths[1:], strict=False):
         assert len(longer) == len(shorter) + 1 and longer[1:] == shorter
-    found = subprocess.run(
-        [sys.executable, "-c", _FOUND_TARGETS],
-        env=dict(os.environ, NPY_DISABLE_CPU_FEATURES=" ".join(paths[-1])),
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout.split()
-    assert found == []  # the last path is numpy's baseline
-
-
-_FOUND_TARGETS = (
-    "from numpy._core._multiarray_umath import __cpu_dispatch__ as d, __cpu_features__ as f;"
-    "print(*[t for t in d if f.get(t)])"
-)
+    assert paths_with(paths[-1]) == [[]]  # the last path is numpy's baseline: none left
 
 
 @pytest.mark.slow

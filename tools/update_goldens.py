@@ -1,7 +1,7 @@
 """Rewrite tests/golden/metrics.json from fresh runs of every shipped scene, once on each of
 numpy's SIMD paths that this machine has.
 
-    python tools/update_goldens.py [--jobs 2]
+    python tools/update_goldens.py [--jobs 2] [--paths]
 
 numpy picks its vector code for exp, sin, sqrt and friends at import from the CPU's features
 (``numpy.show_runtime()``), and those paths differ in the last bits; a swarm amplifies such
@@ -62,12 +62,18 @@ def one_path() -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2, help="paths run at once")
+    parser.add_argument(
+        "--paths", action="store_true", help="print the paths' switched-off targets, run none"
+    )
     parser.add_argument("--one-path", action="store_true", help=argparse.SUPPRESS)
     arguments = parser.parse_args()
     if arguments.one_path:
         one_path()
         return
     paths = simd_paths()
+    if arguments.paths:
+        print(json.dumps(paths))
+        return
     with ThreadPoolExecutor(arguments.jobs) as pool:
         runs = list(pool.map(run_on_path, paths))
     for disabled, run in zip(paths, runs, strict=True):

@@ -92,7 +92,7 @@ class GatheredFields(Mapping[str, NDArray]):
 
 
 #: bytes from which ``same_bits_arrays`` compares in place; below, comparing copies of both
-#: arrays' bytes is cheaper than the compiled call (scratch measurement, interleaved)
+#: arrays' bytes is cheaper than the compiled call (``tools/bench_same_bits.py``)
 COMPARE_IN_PLACE_FROM = 64 * 1024
 
 
@@ -303,23 +303,23 @@ class NeighbourMemory:
         field's broadcast table and rows bit for bit) while every entry came from that one:
         the update would then give every entry again, heard now (a swarm at rest; the
         radio's arrays are fresh each round and never changed after)."""
-        last = self._last
-        if last is None or len(fields) != len(last[2]):
+        if self._last is None:
             return False
-        receivers, senders, last_fields = last
+        receivers, senders, last_fields = self._last
         if not (
             same_bits_arrays(inbox.receivers, receivers)
             and same_bits_arrays(inbox.senders, senders)
         ):
             return False
-        checked: list[tuple[NDArray, NDArray]] = []  # rows already found equal
+        rows_found_equal: set[tuple[int, int]] = set()  # the fields share one rows array
         for (table, rows), (last_table, last_rows) in zip(fields, last_fields, strict=True):
             if not same_bits_arrays(table, last_table):
                 return False
-            if not any(rows is seen and last_rows is seen_last for seen, seen_last in checked):
+            pair = (id(rows), id(last_rows))
+            if pair not in rows_found_equal:
                 if not same_bits_arrays(rows, last_rows):
                     return False
-                checked.append((rows, last_rows))
+                rows_found_equal.add(pair)
         return True
 
     def forget(self, robots: NDArray[np.bool_]) -> None:
