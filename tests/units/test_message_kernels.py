@@ -84,12 +84,18 @@ class _MemoryByArrays:
         self.values = {name: value[fresh] for name, value in self.values.items()}
 
     def forget(self, robots):
-        keep = ~robots[self.receivers] & ~robots[self.senders]
-        self.receivers, self.senders, self.heard = (
-            self.receivers[keep],
-            self.senders[keep],
-            self.heard[keep],
-        )
+        stopped = set(np.flatnonzero(robots).tolist())  # entry by entry, unlike the memory
+        keep = np.array(
+            [
+                receiver not in stopped and sender not in stopped
+                for receiver, sender in zip(
+                    self.receivers.tolist(), self.senders.tolist(), strict=True
+                )
+            ],
+            dtype=bool,
+        ).reshape(-1)
+        self.receivers, self.senders = self.receivers[keep], self.senders[keep]
+        self.heard = self.heard[keep]
         self.values = {name: value[keep] for name, value in self.values.items()}
 
     def _merge(self, inbox, now):
