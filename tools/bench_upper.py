@@ -4,7 +4,8 @@
 
 Prints the median for the reference case (two targets, one obstacle, 0.1 m cells) and how
 it grows with cell size and with the number of targets, and, with the per-cluster cache, a
-regeneration of 8 far-apart targets of which one moved, all in one run.
+regeneration of 8 far-apart targets of which one moved, the curve fit, and the settled field
+alone with an obstacle over the band and far away, all in one run.
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ def main() -> None:
         print(f"{count:32d} | {cells:6d} | {patterns:8d} | {ms:9.1f}")
     moved_one(repeats)
     curve_fit(repeats)
+    settled_field(repeats)
 
 
 def curve_fit(repeats: int) -> None:
@@ -83,6 +85,37 @@ def curve_fit(repeats: int) -> None:
             work()
             times.append(time.perf_counter() - started)
         print(f"curve fit + 64 samples + 20 slots, {name}: median {1000 * np.median(times):.2f} ms")
+
+
+def settled_field(repeats: int) -> None:
+    """The settled M alone (``morphogen_settled``) on the reference grid, the target terms
+    kept, while the obstacle moves 2 cm a field: over the band (Fig. 4's obstacle reaches
+    almost every cell) and 30 m away (its protein reaches almost none)."""
+    from ehgrn.upper.morphogen import TargetTerms, morphogen_settled
+    from ehgrn.upper.pattern import PatternRequirement, SceneScale, cluster_grid
+    from ehgrn.upper.proteins import protein_on_grid
+
+    genome, options = preset("default"), UpperLayerOptions()
+    targets = np.array([[-1.5, 0.0], [1.5, 0.0]])
+    scale = SceneScale.of(PatternRequirement(), options)
+    grid = cluster_grid(targets, scale)
+    target_protein = protein_on_grid(grid, targets, scale.target_sigma)
+    print()
+    for name, height in (("over the band", 3.0), ("30 m away", 30.0)):
+        terms = TargetTerms(
+            target_protein, genome.theta, genome.regulation, genome.logic, options.slope
+        )
+        times = []
+        for step in range(repeats + 2):
+            obstacle = np.array([[-4.0 + 0.02 * step, height]])
+            protein = protein_on_grid(grid, obstacle, scale.obstacle_sigma)
+            started = time.perf_counter()
+            morphogen_settled(protein, terms)
+            times.append(time.perf_counter() - started)
+        print(
+            f"settled M, {grid.nx * grid.ny} cells, obstacle {name}: "
+            f"median {1e6 * np.median(times[2:]):.0f} us"
+        )
 
 
 def moved_one(repeats: int) -> None:

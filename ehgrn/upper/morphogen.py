@@ -135,21 +135,19 @@ class TargetTerms:
         self.cells = target_protein.size
         self.target_exponentials = exp_in_place(
             kernels.regulation_arguments(
-                target_protein,
-                np.arange(self.cells),
+                np.ascontiguousarray(target_protein.ravel()),
                 np.ascontiguousarray(theta[0:6:2]),
                 np.ascontiguousarray(sign[0:6:2]),
                 self.slope,
             )
         )
-        self.free_arguments = self.obstacle_arguments(np.zeros(1), np.zeros(1, dtype=np.int64))
-        self.free_arguments = self.free_arguments[:, 0].copy()
+        self.free_arguments = self.obstacle_arguments(np.zeros(1))[:, 0].copy()
         self.uses = 0
         self._free_field: FloatArray | None = None
 
-    def obstacle_arguments(self, obstacle_protein: FloatArray, cells: NDArray) -> FloatArray:
-        """Exponents (3, len(cells)) of the internal genes' regulations by p2 (C,)."""
-        return kernels.regulation_arguments(obstacle_protein, cells, *self.obstacle, self.slope)
+    def obstacle_arguments(self, obstacle_protein: FloatArray) -> FloatArray:
+        """Exponents (3, n) of the internal genes' regulations by p2 (n,) at n cells."""
+        return kernels.regulation_arguments(obstacle_protein, *self.obstacle, self.slope)
 
     def free_field(self) -> FloatArray | None:
         """M with no obstacle protein, (C,) read-only; None on the first use (a one-off
@@ -157,39 +155,42 @@ class TargetTerms:
         self.uses += 1
         if self._free_field is None and self.uses > 1:
             free = np.repeat(exp_in_place(self.free_arguments.copy())[:, None], self.cells, axis=1)
-            self._free_field = np.empty(self.cells)
-            self.settle(np.arange(self.cells), free, self._free_field)
+            self._free_field = self.settle(free)
             self._free_field.flags.writeable = False
         return self._free_field
 
-    def settle(self, cells: NDArray, obstacle_exponentials: FloatArray, out: FloatArray) -> None:
-        """Write M to ``out`` (C,) at ``cells`` from the exponentials (3, len(cells)) of the
-        obstacle's internal genes (Eqs. 4-5, 9-11)."""
-        gates = kernels.gate_arguments(
-            self.target_exponentials, cells, obstacle_exponentials, *self.gates, self.slope
-        )
+    def settle(self, obstacle_exponentials: FloatArray, cells: NDArray | None = None) -> FloatArray:
+        """M (n,) at ``cells`` (n of them; None: every cell, in order) from the
+        exponentials (3, n) of the obstacle's internal genes there (Eqs. 4-5, 9-11)."""
+        target = self.target_exponentials if cells is None else self.target_exponentials[:, cells]
+        gates = kernels.gate_arguments(target, obstacle_exponentials, *self.gates, self.slope)
         feedback = kernels.feedback_arguments(exp_in_place(gates), *self.feedback, self.slope)
         morphogen = kernels.morphogen_argument(exp_in_place(feedback), *self.morphogen, self.slope)
-        kernels.finish_sigmoid(exp_in_place(morphogen), cells, out)
+        return kernels.finish_sigmoid(exp_in_place(morphogen))
+
+
+#: Above this share of differing cells a field is computed over every cell, in order, not
+#: copied from the obstacle-free field and patched: the same bits (an unchanged cell's
+#: exponents are the free field's), without the gathers and scatters.
+PATCH_BELOW = 0.5
 
 
 def morphogen_settled(obstacle_protein: FloatArray, terms: TargetTerms) -> FloatArray:
     """``morphogen_steady`` of the genome and target protein of ``terms`` and the obstacle
     protein p2 (C,): the same field, bit for bit."""
-    obstacle_protein = np.asarray(obstacle_protein, dtype=float)
+    obstacle_protein = np.ascontiguousarray(obstacle_protein, dtype=float).ravel()
     free = terms.free_field()
-    if free is None:
-        cells = np.arange(terms.cells)
-        morphogen = np.empty(terms.cells)
-    else:
+    if free is not None:
         cells = kernels.differing_cells(
             obstacle_protein, *terms.obstacle, terms.slope, terms.free_arguments
         )
-        morphogen = free.copy()
-    if len(cells):
-        arguments = terms.obstacle_arguments(obstacle_protein, cells)
-        terms.settle(cells, exp_in_place(arguments), morphogen)
-    return morphogen
+        if len(cells) < PATCH_BELOW * terms.cells:
+            morphogen = free.copy()
+            if len(cells):
+                arguments = terms.obstacle_arguments(obstacle_protein[cells])
+                morphogen[cells] = terms.settle(exp_in_place(arguments), cells)
+            return morphogen
+    return terms.settle(exp_in_place(terms.obstacle_arguments(obstacle_protein)))
 
 
 def morphogen_ode(

@@ -6,8 +6,8 @@ from collections import OrderedDict
 import numpy as np
 import pytest
 
+from ehgrn.upper import morphogen, motifs, pattern
 from ehgrn.upper import morphogen_kernels as kernels
-from ehgrn.upper import motifs, pattern
 from ehgrn.upper.genome import Genome, preset
 from ehgrn.upper.morphogen import TargetTerms, morphogen_settled, morphogen_steady
 from ehgrn.upper.motifs import Logic
@@ -57,7 +57,7 @@ def test_the_regulation_arguments_are_those_motifs_regulate_takes_the_exp_of(see
     slope = SLOPES[seed % 3]
     cells = rng.permutation(len(protein))[:300]
     arguments = kernels.regulation_arguments(
-        protein, cells, thresholds, 1.0 - 2.0 * regulation, slope
+        protein[cells], thresholds, 1.0 - 2.0 * regulation, slope
     )
     exponentials = np.exp(arguments)
     for j in range(3):
@@ -66,15 +66,15 @@ def test_the_regulation_arguments_are_those_motifs_regulate_takes_the_exp_of(see
 
 
 def test_the_kernels_take_empty_fields():
-    empty = np.zeros(0, dtype=np.int64)
     signs, thresholds = np.ones(3), np.full(3, 0.5)
-    assert kernels.regulation_arguments(np.zeros(0), empty, thresholds, signs, 6.0).shape == (3, 0)
+    assert kernels.regulation_arguments(np.zeros(0), thresholds, signs, 6.0).shape == (3, 0)
     assert len(kernels.differing_cells(np.zeros(0), thresholds, signs, 6.0, np.zeros(3))) == 0
     gates = kernels.gate_arguments(
-        np.zeros((3, 0)), empty, np.zeros((3, 0)), thresholds, np.ones(3, dtype=bool), 6.0
+        np.zeros((3, 0)), np.zeros((3, 0)), thresholds, np.ones(3, dtype=bool), 6.0
     )
     assert gates.shape == (3, 0)
     assert kernels.morphogen_argument(np.zeros((3, 0)), 0.5, True, 6.0).shape == (0,)
+    assert kernels.finish_sigmoid(np.zeros(0)).shape == (0,)
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -84,9 +84,8 @@ def test_the_differing_cells_are_those_whose_arguments_differ_from_the_reference
     protein[:2] = np.nan
     thresholds, signs = rng.uniform(0.0, 1.0, 3), 1.0 - 2.0 * rng.integers(0, 2, 3)
     slope = SLOPES[seed % 3]
-    everywhere = np.arange(len(protein))
-    arguments = kernels.regulation_arguments(protein, everywhere, thresholds, signs, slope)
-    reference = kernels.regulation_arguments(np.zeros(1), everywhere[:1], thresholds, signs, slope)
+    arguments = kernels.regulation_arguments(protein, thresholds, signs, slope)
+    reference = kernels.regulation_arguments(np.zeros(1), thresholds, signs, slope)
     expected = np.flatnonzero(np.any(arguments != reference, axis=0))
     found = kernels.differing_cells(protein, thresholds, signs, slope, reference[:, 0])
     assert np.array_equal(found, expected)
@@ -104,7 +103,7 @@ def test_the_gate_feedback_and_morphogen_steps_are_the_motifs(seed):
     obstacle = np.exp(rng.normal(0.0, 2.0, (3, count)))
     thresholds, logic = rng.uniform(0.0, 2.0, 3), rng.integers(0, 2, 3)
     gates = np.exp(
-        kernels.gate_arguments(target, cells, obstacle, thresholds, logic == Logic.OR, slope)
+        kernels.gate_arguments(target[:, cells], obstacle, thresholds, logic == Logic.OR, slope)
     )
     for j in range(3):
         old = motifs.combine(
@@ -134,11 +133,11 @@ def test_the_gate_feedback_and_morphogen_steps_are_the_motifs(seed):
         assert _same(1.0 / (feedback[j] + 1.0), regulated[j])
     for use_or in (False, True):
         argument = kernels.morphogen_argument(feedback, 1.2, use_or, slope)
-        out = np.full(count + 50, -1.0)
-        kernels.finish_sigmoid(np.exp(argument), cells, out)
+        exponentials = np.exp(argument)
+        finished = kernels.finish_sigmoid(exponentials)
+        assert finished is exponentials  # in place
         combined = sum(regulated[1:], regulated[0]) if use_or else np.prod(regulated, axis=0)
-        assert _same(out[cells], motifs.sigmoid(combined, 1.2, slope))
-        assert np.all(np.delete(out, cells) == -1.0)
+        assert _same(finished, motifs.sigmoid(combined, 1.2, slope))
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -161,6 +160,23 @@ def test_the_settled_field_is_morphogen_steady_on_every_use_of_its_target_terms(
         assert _same(morphogen_settled(obstacle, terms), old)
     assert terms.uses == 4
     assert not terms.free_field().flags.writeable
+
+
+@pytest.mark.parametrize("patch_below", (0.0, 1.01))
+@pytest.mark.parametrize("reach", (0.1, 0.9))
+def test_a_patched_field_and_a_whole_one_are_the_same_bits(monkeypatch, patch_below, reach):
+    """``PATCH_BELOW`` 0: every field computed whole; 1.01: every one patched into the
+    obstacle-free field, whatever share of the cells the obstacle reaches."""
+    monkeypatch.setattr(morphogen, "PATCH_BELOW", patch_below)
+    rng = np.random.default_rng(int(10 * reach))
+    cells = 1500
+    target = _protein(rng, cells)
+    theta, regulation, logic = _genome(rng)
+    terms = TargetTerms(target, theta, regulation, logic, 6.0)
+    for _ in range(3):
+        obstacle = rng.uniform(0.0, 1.0, cells) * (rng.uniform(size=cells) < reach)
+        old = morphogen_steady(target, obstacle, theta, regulation, logic, 6.0)
+        assert _same(morphogen_settled(obstacle, terms), old)
 
 
 def test_an_empty_field_settles_to_an_empty_field():
