@@ -975,6 +975,20 @@ def claim_round_padded(
 
 
 @numba.njit(cache=True)
+def held_copies(holding: np.ndarray, pattern_of: np.ndarray) -> np.ndarray:
+    """The pattern copies the robots ``holding`` hold, each once, ascending
+    (``np.unique(pattern_of[holding])`` in one compiled call)."""
+    held = np.sort(pattern_of[holding])
+    distinct = np.empty(len(held), dtype=pattern_of.dtype)
+    count = 0
+    for value in held:
+        if count == 0 or value != distinct[count - 1]:
+            distinct[count] = value
+            count += 1
+    return distinct[:count]
+
+
+@numba.njit(cache=True)
 def claim_holders(
     holding: np.ndarray,
     pattern_of: np.ndarray,

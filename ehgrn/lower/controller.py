@@ -23,7 +23,13 @@ from ehgrn.lower.drive import wheel_speeds
 from ehgrn.lower.drive_kernels import hold_stopped, slot_distances
 from ehgrn.lower.grn import LowerLayerOptions, grn_step
 from ehgrn.lower.grn_kernels import organisers_heard, pushes
-from ehgrn.lower.message_kernels import newest_versions
+from ehgrn.lower.message_kernels import (
+    leaders_of,
+    newest_versions,
+    organisers,
+    record_sightings,
+    settle_counts,
+)
 from ehgrn.lower.messages import (
     NOBODY,
     Detections,
@@ -208,14 +214,15 @@ class SwarmController:
         self._held_before = (self.pattern_of.copy(), self.claim.copy())
         self._make_room(sensing.targets.count, sensing.obstacles.count)
         self.positions = sensing.positions
-        self._see(sensing.targets, self.target_stamps, self.target_estimates, now)
-        self._see(sensing.obstacles, self.obstacle_stamps, self.obstacle_estimates, now)
+        for seen, stamps, estimates in (
+            (sensing.targets, self.target_stamps, self.target_estimates),
+            (sensing.obstacles, self.obstacle_stamps, self.obstacle_estimates),
+        ):
+            record_sightings(seen.observers, seen.items, seen.positions, stamps, estimates, now)
         inbox = sensing.inbox
         merge_sightings(self.target_stamps, self.target_estimates, inbox, "target_sightings")
         merge_sightings(self.obstacle_stamps, self.obstacle_estimates, inbox, "obstacle_sightings")
-        sees_target = np.zeros(self.robot_count, dtype=bool)
-        sees_target[sensing.targets.observers] = True
-        self.organising = active & sees_target
+        self.organising = organisers(active, sensing.targets.observers)
         self.election.step(
             inbox,
             self.organising,
@@ -230,11 +237,14 @@ class SwarmController:
         subtree = subtree_counts(
             self.memory, self.election.leader, active, now, self.settings.count_memory
         )
-        steady = subtree == self.subtree
-        self._steady_rounds = np.where(steady, self._steady_rounds + 1, 0)
+        settle_counts(
+            subtree,
+            self.subtree,
+            self._steady_rounds,
+            self._settle_rounds(),
+            self.robot_count_estimate,
+        )
         self.subtree = subtree
-        settled = self._steady_rounds >= self._settle_rounds()
-        self.robot_count_estimate[settled] = subtree[settled]
         self._adopt_patterns(inbox, active)
 
     def _settle_rounds(self) -> int:
@@ -265,12 +275,6 @@ class SwarmController:
                 [self.obstacle_estimates, np.zeros((count, extra, 2))]
             )
             self.obstacle_count = obstacles
-
-    @staticmethod
-    def _see(detections: Detections, stamps: NDArray, estimates: NDArray, now: float) -> None:
-        if len(detections):
-            stamps[detections.observers, detections.items] = now
-            estimates[detections.observers, detections.items] = detections.positions
 
     def _adopt_patterns(self, inbox: Inbox, active: NDArray[np.bool_]) -> None:
         """Each robot takes the newest pattern version among its own and those it heard
@@ -388,11 +392,7 @@ class SwarmController:
 
     def _leaders(self) -> NDArray[np.int64]:
         """Organisers that heard of no organiser with a smaller id and know the count."""
-        return np.flatnonzero(
-            self.organising
-            & (self.election.leader == np.arange(self.robot_count))
-            & (self.robot_count_estimate > 0)
-        )
+        return leaders_of(self.organising, self.election.leader, self.robot_count_estimate)
 
     def _regenerate(self, leaders: NDArray[np.int64]) -> None:
         """Each of ``leaders`` takes the pattern of what it knows now (a kept copy when its
@@ -598,7 +598,7 @@ class SwarmController:
         a robot left without a claim steers to its nearest slot (Eq. 20) without claiming
         it, so it stays by the pattern until it learns of a free slot. Holders of a copy
         without slots keep their state."""
-        ids, book = self._slot_book(np.unique(self.pattern_of[holding]))
+        ids, book = self._slot_book(claims_kernels.held_copies(holding, self.pattern_of))
         if book is None:
             return
         pattern_before, claim_before = self._held_before

@@ -340,3 +340,50 @@ def subtree_sums(
     for robot in range(len(active)):
         if not active[robot]:
             subtree[robot] = 0.0
+
+
+@numba.njit(cache=True)
+def settle_counts(subtree, previous, steady_rounds, settle_rounds, robot_count_estimate):
+    """Count each robot's rounds with an unchanged subtree count (``subtree`` against
+    ``previous``; a change restarts at 0) in ``steady_rounds``, and take the count as the
+    robot's swarm-size estimate once it held for ``settle_rounds`` rounds (in place)."""
+    for robot in range(len(subtree)):
+        if subtree[robot] == previous[robot]:
+            steady_rounds[robot] += 1
+        else:
+            steady_rounds[robot] = 0
+        if steady_rounds[robot] >= settle_rounds:
+            robot_count_estimate[robot] = subtree[robot]
+
+
+@numba.njit(cache=True)
+def record_sightings(observers, items, positions, stamps, estimates, now):
+    """A robot's own sightings into its tables (in place): observer ``observers[k]`` saw
+    item ``items[k]`` at ``positions[k]`` (m) at time ``now`` (s); the last of repeated
+    pairs wins, as a fancy-indexed assignment."""
+    for k in range(len(observers)):
+        robot, item = observers[k], items[k]
+        stamps[robot, item] = now
+        estimates[robot, item, 0] = positions[k, 0]
+        estimates[robot, item, 1] = positions[k, 1]
+
+
+@numba.njit(cache=True)
+def organisers(active, observers):
+    """The working robots among ``observers`` (the robots that see a target), as a mask."""
+    organising = np.zeros(len(active), dtype=np.bool_)
+    for robot in observers:
+        organising[robot] = active[robot]
+    return organising
+
+
+@numba.njit(cache=True)
+def leaders_of(organising, leader, robot_count_estimate):
+    """The robots (ascending) that organise, lead themselves and know their swarm's size."""
+    chosen = np.empty(len(organising), dtype=np.int64)
+    count = 0
+    for robot in range(len(organising)):
+        if organising[robot] and leader[robot] == robot and robot_count_estimate[robot] > 0:
+            chosen[count] = robot
+            count += 1
+    return chosen[:count]

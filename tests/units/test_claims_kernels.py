@@ -340,3 +340,20 @@ def test_claimed_points_are_the_array_codes():
                 robots, pattern_of, claim, ids, starts, sizes, table
             )
             np.testing.assert_array_equal(got, expected, strict=True)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_held_copies_are_the_distinct_copies_held_ascending(seed):
+    rng = np.random.default_rng(seed)
+    robots = int(rng.integers(0, 60))
+    pattern_of = rng.integers(-1, 6, robots) * int(rng.integers(1, 1000))
+    holding = (pattern_of >= 0) & (rng.random(robots) < 0.8)
+    held = claims_kernels.held_copies(holding, pattern_of)
+    assert held.dtype == np.int64
+    assert np.array_equal(held, np.unique(pattern_of[holding]))
+
+
+def test_held_copies_of_nobody_holding_are_none():
+    pattern_of = np.array([3, 1, 3], dtype=np.int64)
+    assert len(claims_kernels.held_copies(np.zeros(3, dtype=bool), pattern_of)) == 0
+    assert claims_kernels.held_copies(np.ones(3, dtype=bool), pattern_of).tolist() == [1, 3]

@@ -6,7 +6,16 @@ inboxes, and the same rows winning the same ties."""
 import numpy as np
 import pytest
 
-from ehgrn.lower.message_kernels import memory_plan, newest_versions, same_words, subtree_sums
+from ehgrn.lower.message_kernels import (
+    leaders_of,
+    memory_plan,
+    newest_versions,
+    organisers,
+    record_sightings,
+    same_words,
+    settle_counts,
+    subtree_sums,
+)
 from ehgrn.lower.messages import (
     NOBODY,
     Election,
@@ -574,3 +583,76 @@ def test_same_words_finds_a_difference_in_any_block_and_at_its_edges(length):
         changed[index] ^= np.uint64(1) << np.uint64(63)
         assert not same_words(words, changed), index
     assert same_words(words[:0], words[:0])
+
+
+def _settle_by_arrays(subtree, previous, steady_rounds, settle_rounds, estimate):
+    """The controller's array code that ``settle_counts`` replaced."""
+    steady = subtree == previous
+    steady_rounds = np.where(steady, steady_rounds + 1, 0)
+    settled = steady_rounds >= settle_rounds
+    estimate = estimate.copy()
+    estimate[settled] = subtree[settled]
+    return steady_rounds, estimate
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_settle_counts_is_the_array_code_it_replaced(seed):
+    """Twenty rounds of counts that often hold still, change, or turn NaN (never equal to
+    itself: the count restarts), through both codes from the same start."""
+    rng = np.random.default_rng(seed)
+    robots = int(rng.integers(1, 40))
+    settle_rounds = int(rng.integers(1, 6))
+    previous = rng.integers(1, 4, robots).astype(float)
+    rounds = rng.integers(0, 3, robots)
+    estimate = np.zeros(robots)
+    array_rounds, array_estimate = rounds.copy(), estimate.copy()
+    settled_any = False
+    for _ in range(20):
+        subtree = np.where(rng.random(robots) < 0.7, previous, rng.integers(1, 4, robots))
+        subtree[rng.random(robots) < 0.05] = np.nan
+        array_rounds, array_estimate = _settle_by_arrays(
+            subtree, previous, array_rounds, settle_rounds, array_estimate
+        )
+        settle_counts(subtree, previous, rounds, settle_rounds, estimate)
+        assert np.array_equal(rounds, array_rounds)
+        assert np.array_equal(estimate, array_estimate, equal_nan=True)
+        settled_any |= bool(np.any(estimate > 0))
+        previous = subtree
+    assert settled_any
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_record_sightings_is_a_fancy_indexed_assignment(seed):
+    """Repeated (observer, item) pairs included: the last one wins in both."""
+    rng = np.random.default_rng(seed)
+    robots, items, seen = (
+        int(rng.integers(1, 30)),
+        int(rng.integers(1, 5)),
+        int(rng.integers(0, 40)),
+    )
+    observers, which = rng.integers(0, robots, seen), rng.integers(0, items, seen)
+    positions = rng.normal(size=(seen, 2))
+    stamps = np.where(rng.random((robots, items)) < 0.5, -np.inf, rng.random((robots, items)))
+    estimates = rng.normal(size=(robots, items, 2))
+    expected_stamps, expected_estimates = stamps.copy(), estimates.copy()
+    expected_stamps[observers, which] = 7.5
+    expected_estimates[observers, which] = positions
+    record_sightings(observers, which, positions, stamps, estimates, 7.5)
+    assert np.array_equal(stamps, expected_stamps)
+    assert np.array_equal(estimates, expected_estimates)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_organisers_and_leaders_are_the_array_code_they_replaced(seed):
+    rng = np.random.default_rng(seed)
+    robots = int(rng.integers(1, 40))
+    active = rng.random(robots) < 0.8
+    observers = rng.integers(0, robots, int(rng.integers(0, 2 * robots)))
+    sees_target = np.zeros(robots, dtype=bool)
+    sees_target[observers] = True
+    organising = organisers(active, observers)
+    assert np.array_equal(organising, active & sees_target)
+    leader = np.where(rng.random(robots) < 0.5, np.arange(robots), rng.integers(-1, robots, robots))
+    estimate = np.where(rng.random(robots) < 0.7, rng.integers(1, 30, robots), 0).astype(float)
+    expected = np.flatnonzero(organising & (leader == np.arange(robots)) & (estimate > 0))
+    assert np.array_equal(leaders_of(organising, leader, estimate), expected)
