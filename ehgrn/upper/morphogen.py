@@ -169,9 +169,9 @@ class TargetTerms:
         return kernels.finish_sigmoid(exp_in_place(morphogen))
 
 
-#: Above this share of differing cells a field is computed over every cell, in order, not
-#: copied from the obstacle-free field and patched: the same bits (an unchanged cell's
-#: exponents are the free field's), without the gathers and scatters.
+#: From this share of differing cells on, a field is computed over every cell in order
+#: instead of patched into a copy of the obstacle-free field: the same bits (an unchanged
+#: cell's exponents are the free field's), without the gathers and scatters.
 PATCH_BELOW = 0.5
 
 
