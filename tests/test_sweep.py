@@ -300,6 +300,27 @@ def test_ctrl_c_stops_the_sweep_with_130_and_keeps_finished_rows(tmp_path):
     assert 1 <= len(rows) < 24 and len({row["run"] for row in rows}) == len(rows)
 
 
+def test_a_deadline_waits_while_numba_holds_its_compiler_lock():
+    """The alarm falls due while the lock is held (as while a kernel compiles or loads from
+    its cache, where llvmlite's ctypes callbacks would swallow the exception and break
+    LLVM): nothing is raised there, and the deadline raises soon after the lock is free."""
+    from numba.core.compiler_lock import global_compiler_lock
+
+    from ehgrn.sweep.worker import RunTimeout, _deadline
+
+    held_through = False
+    with pytest.raises(RunTimeout, match="timed out after 0.05 s"), _deadline(0.05):
+        with global_compiler_lock:
+            started = time.monotonic()
+            while time.monotonic() - started < 0.3:  # the alarm falls due in here
+                pass
+            held_through = True
+        released = time.monotonic()
+        time.sleep(2.0)
+    assert held_through
+    assert time.monotonic() - released < 1.0
+
+
 @pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_a_run_over_its_timeout_becomes_an_error_row(tmp_path):
     sweep = write_tiny_sweep(tmp_path, seeds=(0,), duration=30.0)
