@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 from ehgrn import __version__
 from ehgrn.errors import InputError, SimulationError
+from ehgrn.interrupts import interrupt
 
 SNAPSHOT_SIZE = (960, 720)  # = ehgrn.observers.overlay.SNAPSHOT_SIZE (kept light to import)
 #: Largest snapshot side (pixels): OSMesa renders 4096 x 4096 in about 10 s a frame.
@@ -362,13 +363,14 @@ def _add_sweep_commands(commands) -> None:
     report.set_defaults(handler=_sweep_report)
 
 
-def _interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
+#: the signals that end a command
+_ENDING = (signal.SIGINT, signal.SIGTERM)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one command. SIGTERM is Ctrl-C from the first instant (exit 130)."""
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    """Run one command. SIGTERM is Ctrl-C from the first instant (exit 130); both wait
+    while numba compiles (``interrupts``)."""
+    previous = {number: signal.signal(number, interrupt) for number in _ENDING}
     try:
         arguments = build_parser().parse_args(argv)
         return arguments.handler(arguments)
@@ -389,7 +391,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"ehgrn: {where}: {problem}", file=sys.stderr)
         return 1
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
 if __name__ == "__main__":

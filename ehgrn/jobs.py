@@ -8,6 +8,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from ehgrn.errors import InputError
+from ehgrn.interrupts import interrupt
 from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.observers.overlay import SNAPSHOT_SIZE
 from ehgrn.outputs import check_extra, check_outputs, write_json
@@ -86,14 +87,11 @@ def _distinct_times(times: list[float] | None) -> list[float]:
     return sorted(chosen.values())
 
 
-def _terminate_as_interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
-
-
 @contextmanager
 def _sigterm_as_interrupt() -> Iterator[None]:
-    """Inside the block SIGTERM raises KeyboardInterrupt, so it ends a job like Ctrl-C."""
-    previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    """Inside the block SIGTERM raises KeyboardInterrupt, so it ends a job like Ctrl-C
+    (``interrupts.interrupt``)."""
+    previous = signal.signal(signal.SIGTERM, interrupt)
     try:
         yield
     finally:

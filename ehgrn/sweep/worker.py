@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 import tomli_w
-from numba.core.compiler_lock import global_compiler_lock
 
+from ehgrn.interrupts import numba_busy
 from ehgrn.metrics import failed_criteria
 from ehgrn.observers.mcap_log import McapLogger
 from ehgrn.observers.metrics_observer import MetricsObserver
@@ -58,7 +58,7 @@ def _deadline(seconds: float | None) -> Iterator[None]:
         return
 
     def expire(signum, frame):
-        if global_compiler_lock.is_locked():
+        if numba_busy():
             signal.setitimer(signal.ITIMER_REAL, DEADLINE_RETRY)
             return
         raise RunTimeout(f"run timed out after {seconds:g} s")

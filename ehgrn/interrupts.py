@@ -1,0 +1,33 @@
+"""The signals that end a job (SIGINT, SIGTERM) as ``KeyboardInterrupt``, raised only where
+Python can take it.
+
+Not while numba holds its compiler lock (a kernel compiling, or loading from its cache on
+its first call in the process): an exception raised there can land in one of llvmlite's
+ctypes callbacks, which swallows it and leaves LLVM broken, so that the interrupt is lost
+and the process may crash later. The signal is then sent again ``RETRY`` s later, until the
+lock is free.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+
+#: s: how soon a signal that arrived while numba was compiling is sent again
+RETRY = 0.005
+
+
+def numba_busy() -> bool:
+    """Whether this thread holds numba's compiler lock (never, before numba is imported)."""
+    lock = sys.modules.get("numba.core.compiler_lock")
+    return lock is not None and lock.global_compiler_lock.is_locked()
+
+
+def interrupt(signum: int, frame: object) -> None:
+    """A signal handler: ``KeyboardInterrupt`` now, or the same signal again soon while
+    ``numba_busy``."""
+    if numba_busy():
+        threading.Timer(RETRY, os.kill, (os.getpid(), signum)).start()
+        return
+    raise KeyboardInterrupt
