@@ -106,3 +106,28 @@ def wait_for(
         assert process.poll() is None, f"the process ended before {what}"
         assert time.monotonic() < deadline, f"{what}: not within {deadline_s:g} s"
         time.sleep(poll_s)
+
+
+def interrupted_after_compiler_lock(
+    seconds: float, inside: Callable[[], None]
+) -> tuple[float, BaseException]:
+    """Hold numba's compiler lock for ``seconds`` of busy wall time, calling ``inside``
+    first (signal handlers run meanwhile), then wait up to 2 s. Returns the exception the
+    handlers raised and how long after the lock's release it came (s); fails if it came
+    inside the lock or never."""
+    from numba.core.compiler_lock import global_compiler_lock
+
+    released = None
+    try:
+        with global_compiler_lock:
+            inside()
+            started = time.monotonic()
+            while time.monotonic() - started < seconds:
+                pass
+        released = time.monotonic()
+        time.sleep(2.0)
+    except BaseException as raised:  # KeyboardInterrupt included
+        if released is None:
+            raise AssertionError("raised while numba held its compiler lock") from raised
+        return time.monotonic() - released, raised
+    raise AssertionError("nothing was raised after the lock was free")

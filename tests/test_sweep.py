@@ -17,7 +17,7 @@ from ehgrn.sweep.report import wilson_interval
 from ehgrn.sweep.results import SCHEMA_VERSION, Results, read_metadata, read_rows
 from ehgrn.sweep.spec import load_sweep
 from ehgrn.sweep.worker import succeeded
-from tests.conftest import start_cli, wait_for
+from tests.conftest import interrupted_after_compiler_lock, start_cli, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Metrics that measure the machine, not the run.
@@ -304,21 +304,13 @@ def test_a_deadline_waits_while_numba_holds_its_compiler_lock():
     """The alarm falls due while the lock is held (as while a kernel compiles or loads from
     its cache, where llvmlite's ctypes callbacks would swallow the exception and break
     LLVM): nothing is raised there, and the deadline raises soon after the lock is free."""
-    from numba.core.compiler_lock import global_compiler_lock
-
     from ehgrn.sweep.worker import RunTimeout, _deadline
 
-    held_through = False
-    with pytest.raises(RunTimeout, match="timed out after 0.05 s"), _deadline(0.05):
-        with global_compiler_lock:
-            started = time.monotonic()
-            while time.monotonic() - started < 0.3:  # the alarm falls due in here
-                pass
-            held_through = True
-        released = time.monotonic()
-        time.sleep(2.0)
-    assert held_through
-    assert time.monotonic() - released < 1.0
+    with _deadline(0.05):
+        delay, raised = interrupted_after_compiler_lock(0.3, lambda: None)
+    assert isinstance(raised, RunTimeout)
+    assert str(raised) == "run timed out after 0.05 s"
+    assert delay < 1.0
 
 
 @pytest.mark.slow  # a CLI in a subprocess or a pool of workers

@@ -2,12 +2,12 @@
 
 import os
 import signal
-import time
 
 import pytest
 from numba.core.compiler_lock import global_compiler_lock
 
 from ehgrn.interrupts import interrupt, numba_busy
+from tests.conftest import interrupted_after_compiler_lock
 
 
 def test_numba_is_busy_only_inside_its_compiler_lock():
@@ -22,18 +22,9 @@ def test_a_signal_inside_the_compiler_lock_interrupts_only_after_it(number):
     """The signal arrives while the lock is held (as while a kernel loads from its cache):
     nothing is raised there, and the interrupt comes soon after the lock is free."""
     previous = signal.signal(number, interrupt)
-    held_through = False
     try:
-        with pytest.raises(KeyboardInterrupt):
-            with global_compiler_lock:
-                os.kill(os.getpid(), number)
-                started = time.monotonic()
-                while time.monotonic() - started < 0.2:  # handlers run between bytecodes
-                    pass
-                held_through = True
-            released = time.monotonic()
-            time.sleep(2.0)
-        assert held_through
-        assert time.monotonic() - released < 1.0
+        delay, raised = interrupted_after_compiler_lock(0.2, lambda: os.kill(os.getpid(), number))
     finally:
         signal.signal(number, previous)
+    assert isinstance(raised, KeyboardInterrupt)
+    assert delay < 1.0
