@@ -19,9 +19,10 @@ RETRY = 0.005
 
 
 def numba_busy() -> bool:
-    """Whether this thread holds numba's compiler lock (never, before numba is imported)."""
-    lock = sys.modules.get("numba.core.compiler_lock")
-    return lock is not None and lock.global_compiler_lock.is_locked()
+    """Whether this thread holds numba's compiler lock (never before numba is imported, nor
+    if a numba release moved its lock: signals then raise at once, as without this)."""
+    lock = getattr(sys.modules.get("numba.core.compiler_lock"), "global_compiler_lock", None)
+    return lock is not None and bool(lock.is_locked())
 
 
 def interrupt(signum: int, frame: object) -> None:
