@@ -7,6 +7,8 @@ import mujoco
 import numpy as np
 import pytest
 
+import ehgrn.sim.arena as arena_module
+from ehgrn.errors import SimulationError
 from ehgrn.scene import BASES, Physics, Rates, parse_scene
 from ehgrn.sim.arena import MODELS, VISUAL_GROUP, build_arena, spawn_poses
 from ehgrn.sim.fidelity import OBSTACLE_SPEED, PROBES
@@ -166,3 +168,36 @@ def test_arena_memory_budget_holds_a_crowded_swarm_with_room_to_spare():
     assert data.ncon > 2 * count, "robots push each other, not only the floor"
     assert data.maxuse_arena < arena.model.narena / 2
     assert sum(warning.number for warning in data.warning) == 0
+
+
+def test_the_arena_budget_without_its_floor_holds_the_collision_step(monkeypatch):
+    """Without the 64 MB floor and with a tenth of the per-robot share, the budget is the
+    collision step's 4 b^2 bytes and little else, and it holds a crowd pushing each other;
+    the step uses more than 2 b^2 bytes, so half that term would not."""
+    monkeypatch.setattr(arena_module, "ARENA_FLOOR", 0)
+    monkeypatch.setattr(arena_module, "ARENA_PER_ROBOT", 6 << 10)
+    count, side = 300, 20
+    rows = ", ".join(f"[{0.08 * (i % side)}, {0.08 * (i // side)}, 0.0]" for i in range(count))
+    scene = parse_scene(
+        f'name = "crowd"\nduration = 1.0\n[swarm]\ncount = {count}\npositions = [{rows}]\n'
+        "[[targets]]\nposition = [30.0, 30.0]\n"
+    )
+    arena = build_arena(scene, np.asarray(scene.positions))
+    bodies = arena.model.nbody
+    assert arena.model.narena == 4 * bodies * bodies + (6 << 10) * count
+    data = mujoco.MjData(arena.model)
+    mujoco.mj_resetDataKeyframe(arena.model, data, arena.spawn_key)
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        data.ctrl[:] = rng.uniform(*arena.model.actuator_ctrlrange.T)
+        mujoco.mj_step(arena.model, data, 5)
+    assert data.ncon > 2 * count
+    assert 2 * bodies * bodies < data.maxuse_arena <= arena.model.narena
+    assert sum(warning.number for warning in data.warning) == 0
+
+
+def test_an_arena_the_machine_cannot_allocate_is_a_one_line_error(monkeypatch):
+    monkeypatch.setattr(arena_module, "arena_memory", lambda bodies, robots: 1 << 50)
+    scene = parse_scene(MINIMAL_SCENE)
+    with pytest.raises(SimulationError, match=r"needs 1125899\.9 GB of memory .* could not"):
+        build_arena(scene, spawn_poses(scene, np.random.default_rng(0)))

@@ -13,14 +13,14 @@ from ehgrn.observers.log_reader import RunLog, read_log
 from ehgrn.observers.overlay import SNAPSHOT_SIZE, Overlay
 from ehgrn.observers.render import SnapshotRenderer, snapshot_name
 from ehgrn.outputs import atomic_path
-from ehgrn.sim.arena import build_arena
+from ehgrn.sim.arena import allocate_data, build_arena
 
 
 class Replayer:
     def __init__(self, log: RunLog, size: tuple[int, int] = SNAPSHOT_SIZE) -> None:
         self.log = log
         self.arena = build_arena(log.scene, log.start_poses, visual=True)
-        self.data = mujoco.MjData(self.arena.model)
+        self.data = allocate_data(self.arena.model, log.scene.source)
         self.size = size
         self.renderer = SnapshotRenderer(self.arena.model, *size, log.scene.obstacle_radii)
 

@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from ehgrn.errors import SimulationError
 from ehgrn.model_files import models_dir
 from ehgrn.scene import Scene
 
@@ -267,16 +268,45 @@ def _base_joints(name: str, base: str) -> list[ElementTree.Element]:
     return [*slides, ElementTree.Element("joint", name=f"{name}_yaw", type="hinge", axis="0 0 1")]
 
 
-def arena_memory(count: int) -> int:
-    """Bytes of MuJoCo's per-step arena for ``count`` robots.
+#: bytes of MuJoCo's arena whatever the world's size
+ARENA_FLOOR = 64 << 20
+#: bytes of arena per robot for its contacts and constraint rows (about 3 kB used at 20 to
+#: 1000 robots, crowded or spread out)
+ARENA_PER_ROBOT = 64 << 10
 
-    MuJoCo's default estimate grows fast with the model (1.77 GB for 1000 robots, so that
-    5000 could not be allocated on a 24 GB machine), while a converging swarm used 0.4 MB at
-    100 robots and 37 MB at 1000 (``data.maxuse_arena``, 2 s under random wheel commands).
-    100 bytes x N^2, and at least 64 MB, leaves 2.7x that; an overflow stops the run with
-    MuJoCo's error rather than a wrong result.
+
+def arena_memory(bodies: int, robots: int) -> int:
+    """Bytes of MuJoCo's per-step arena for a world of ``bodies`` bodies (the world body
+    included) and ``robots`` robots.
+
+    Collision detection reserves room for every possible pair of bodies, in two buffers of
+    one int per pair: just under 4 b^2 bytes (36.9 MB of the 36.9 MB used at 1000 robots,
+    3.66 GB at 10 000, ``data.maxuse_arena``), of which it writes only the pairs it finds,
+    so that most of it is never touched. To that come each robot's contacts and constraint
+    rows and a floor. MuJoCo's own estimate (1.77 GB at 1000 robots) and the earlier 100
+    bytes x N^2 (40 GB at 20 000, which this 24 GB machine could not allocate) asked for
+    far more; an overflow would stop the run with MuJoCo's error, not a wrong result.
     """
-    return max(64 << 20, 100 * count * count)
+    return ARENA_FLOOR + 4 * bodies * bodies + ARENA_PER_ROBOT * robots
+
+
+def allocate_data(model: mujoco.MjModel, source: str) -> mujoco.MjData:
+    """A new ``MjData`` for ``model``; an arena the machine cannot allocate is a
+    ``SimulationError`` naming ``source`` (the scene) and the size asked for."""
+    try:
+        return mujoco.MjData(model)
+    except ValueError as error:
+        if "allocate" not in str(error):
+            raise
+        raise _unallocated(source, model.narena, model.nbody) from error
+
+
+def _unallocated(source: str, size: int, bodies: int) -> SimulationError:
+    """MuJoCo's failure to allocate ``size`` bytes of arena, in one line."""
+    return SimulationError(
+        f"{source}: the physics needs {size / 1e9:.1f} GB of memory for this world "
+        f"({bodies} bodies) and the machine could not allocate it"
+    )
 
 
 def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
@@ -324,8 +354,13 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
     robot_qpos_size = BASE_QPOS[base] + 2  # base joints, then the two wheels
     spawn = np.zeros(len(poses) * robot_qpos_size)
     spec.add_key(name="spawn", qpos=spawn)
-    spec.memory = arena_memory(len(poses))
-    model = spec.compile()
+    spec.memory = arena_memory(len(spec.bodies), len(poses))
+    try:
+        model = spec.compile()  # which allocates an arena too
+    except ValueError as error:
+        if "allocate" not in str(error):
+            raise
+        raise _unallocated(scene.source, spec.memory, len(spec.bodies)) from error
     max_wheel_speed = scene.max_speed / WHEEL_RADIUS  # exact: MJCF text keeps 6 digits
     model.actuator_ctrlrange[:] = [-max_wheel_speed, max_wheel_speed]
     count = len(poses)

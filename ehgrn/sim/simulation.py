@@ -29,6 +29,7 @@ from ehgrn.sim.arena import (
     BODY_RADIUS,
     WHEEL_RADIUS,
     Arena,
+    allocate_data,
     build_arena,
     sleep_gate,
     spawn_poses,
@@ -118,7 +119,7 @@ class Simulation:
             )
         self.arena: Arena = arena
         self.model = self.arena.model
-        self.data = mujoco.MjData(self.model)
+        self.data = allocate_data(self.model, scene.source)
         self._warning_counts = self.data.warning.number  # a view into the data, read each step
         rates = scene.rates
         self.physics_per_control = rates.steps("control", "physics")
@@ -234,7 +235,7 @@ class Simulation:
         """
         if self._render is None:
             arena = build_arena(self.scene, self.start_poses, visual=True)
-            self._render = (arena.model, mujoco.MjData(arena.model))
+            self._render = (arena.model, allocate_data(arena.model, self.scene.source))
         model, data = self._render
         data.qpos[:] = self.data.qpos
         data.mocap_pos[:] = self.data.mocap_pos
