@@ -151,8 +151,9 @@ def test_physics_model_is_lean_and_render_model_is_full():
     )
 
 
-def test_arena_memory_budget_holds_a_crowded_swarm_with_room_to_spare():
-    count, side = 225, 15
+def _pushed_crowd(count: int, side: int, seed: int):
+    """``count`` robots 0.08 m apart in rows of ``side`` (shells 6 mm from touching) after
+    40 control periods of random full-speed wheels: the arena and its data."""
     rows = ", ".join(f"[{0.08 * (i % side)}, {0.08 * (i // side)}, 0.0]" for i in range(count))
     scene = parse_scene(
         f'name = "crowd"\nduration = 1.0\n[swarm]\ncount = {count}\npositions = [{rows}]\n'
@@ -161,13 +162,18 @@ def test_arena_memory_budget_holds_a_crowded_swarm_with_room_to_spare():
     arena = build_arena(scene, np.asarray(scene.positions))
     data = mujoco.MjData(arena.model)
     mujoco.mj_resetDataKeyframe(arena.model, data, arena.spawn_key)
-    rng = np.random.default_rng(0)
-    for _ in range(40):  # 0.08 m apart: shells 6 mm from touching, random full-speed wheels
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
         data.ctrl[:] = rng.uniform(*arena.model.actuator_ctrlrange.T)
         mujoco.mj_step(arena.model, data, 5)
     assert data.ncon > 2 * count, "robots push each other, not only the floor"
-    assert data.maxuse_arena < arena.model.narena / 2
     assert sum(warning.number for warning in data.warning) == 0
+    return arena, data
+
+
+def test_arena_memory_budget_holds_a_crowded_swarm_with_room_to_spare():
+    arena, data = _pushed_crowd(225, 15, seed=0)
+    assert data.maxuse_arena < arena.model.narena / 2
 
 
 def test_the_arena_budget_without_its_floor_holds_the_collision_step(monkeypatch):
@@ -176,24 +182,10 @@ def test_the_arena_budget_without_its_floor_holds_the_collision_step(monkeypatch
     the step uses more than 2 b^2 bytes, so half that term would not."""
     monkeypatch.setattr(arena_module, "ARENA_FLOOR", 0)
     monkeypatch.setattr(arena_module, "ARENA_PER_ROBOT", 6 << 10)
-    count, side = 300, 20
-    rows = ", ".join(f"[{0.08 * (i % side)}, {0.08 * (i // side)}, 0.0]" for i in range(count))
-    scene = parse_scene(
-        f'name = "crowd"\nduration = 1.0\n[swarm]\ncount = {count}\npositions = [{rows}]\n'
-        "[[targets]]\nposition = [30.0, 30.0]\n"
-    )
-    arena = build_arena(scene, np.asarray(scene.positions))
+    arena, data = _pushed_crowd(300, 20, seed=1)
     bodies = arena.model.nbody
-    assert arena.model.narena == 4 * bodies * bodies + (6 << 10) * count
-    data = mujoco.MjData(arena.model)
-    mujoco.mj_resetDataKeyframe(arena.model, data, arena.spawn_key)
-    rng = np.random.default_rng(1)
-    for _ in range(40):
-        data.ctrl[:] = rng.uniform(*arena.model.actuator_ctrlrange.T)
-        mujoco.mj_step(arena.model, data, 5)
-    assert data.ncon > 2 * count
+    assert arena.model.narena == 4 * bodies * bodies + (6 << 10) * 300
     assert 2 * bodies * bodies < data.maxuse_arena <= arena.model.narena
-    assert sum(warning.number for warning in data.warning) == 0
 
 
 def test_an_arena_the_machine_cannot_allocate_is_a_one_line_error(monkeypatch):
