@@ -10,6 +10,8 @@ the scene's speed cap: a wheel rim never exceeds ``max_speed``.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from copy import deepcopy as copy_element
 from dataclasses import dataclass
 from functools import cached_property
@@ -293,20 +295,23 @@ def arena_memory(bodies: int, robots: int) -> int:
 def allocate_data(model: mujoco.MjModel, source: str) -> mujoco.MjData:
     """A new ``MjData`` for ``model``; an arena the machine cannot allocate is a
     ``SimulationError`` naming ``source`` (the scene) and the size asked for."""
-    try:
+    with _allocating(source, model.narena, model.nbody):
         return mujoco.MjData(model)
+
+
+@contextmanager
+def _allocating(source: str, size: int, bodies: int) -> Iterator[None]:
+    """MuJoCo's failure to allocate an arena of ``size`` bytes inside the block as a
+    one-line ``SimulationError``; any other error passes as it is."""
+    try:
+        yield
     except ValueError as error:
         if "allocate" not in str(error):
             raise
-        raise _unallocated(source, model.narena, model.nbody) from error
-
-
-def _unallocated(source: str, size: int, bodies: int) -> SimulationError:
-    """MuJoCo's failure to allocate ``size`` bytes of arena, in one line."""
-    return SimulationError(
-        f"{source}: the physics needs {size / 1e9:.1f} GB of memory for this world "
-        f"({bodies} bodies) and the machine could not allocate it"
-    )
+        raise SimulationError(
+            f"{source}: the physics needs {size / 1e9:.1f} GB of memory for this world "
+            f"({bodies} bodies) and the machine could not allocate it"
+        ) from error
 
 
 def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
@@ -355,12 +360,8 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
     spawn = np.zeros(len(poses) * robot_qpos_size)
     spec.add_key(name="spawn", qpos=spawn)
     spec.memory = arena_memory(len(spec.bodies), len(poses))
-    try:
+    with _allocating(scene.source, spec.memory, len(spec.bodies)):
         model = spec.compile()  # which allocates an arena too
-    except ValueError as error:
-        if "allocate" not in str(error):
-            raise
-        raise _unallocated(scene.source, spec.memory, len(spec.bodies)) from error
     max_wheel_speed = scene.max_speed / WHEEL_RADIUS  # exact: MJCF text keeps 6 digits
     model.actuator_ctrlrange[:] = [-max_wheel_speed, max_wheel_speed]
     count = len(poses)

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from ehgrn.interrupts import numba_busy
+from ehgrn.interrupts import RETRY, numba_busy
 from ehgrn.metrics import failed_criteria
 from ehgrn.observers.mcap_log import McapLogger
 from ehgrn.observers.metrics_observer import MetricsObserver
@@ -40,10 +40,6 @@ def succeeded(metrics: dict, max_speed: float) -> bool:
     return not failed_criteria(metrics, max_speed)
 
 
-#: s: how soon an expired deadline tries again while numba holds its compiler lock
-DEADLINE_RETRY = 0.005
-
-
 @contextmanager
 def _deadline(seconds: float | None) -> Iterator[None]:
     """Raise ``RunTimeout`` after ``seconds`` of wall time (main thread only).
@@ -52,14 +48,14 @@ def _deadline(seconds: float | None) -> Iterator[None]:
     cache on its first call in this process): there the alarm can land in one of
     llvmlite's ctypes callbacks, which swallows the exception and leaves LLVM broken, and
     the worker's next run crashes (exit -11). The deadline then tries again every
-    ``DEADLINE_RETRY`` s until the lock is free."""
+    ``interrupts.RETRY`` s until the lock is free."""
     if not seconds or threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def expire(signum, frame):
         if numba_busy():
-            signal.setitimer(signal.ITIMER_REAL, DEADLINE_RETRY)
+            signal.setitimer(signal.ITIMER_REAL, RETRY)
             return
         raise RunTimeout(f"run timed out after {seconds:g} s")
 

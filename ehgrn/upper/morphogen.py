@@ -135,7 +135,7 @@ class TargetTerms:
         self.cells = target_protein.size
         self.target_exponentials = exp_in_place(
             kernels.regulation_arguments(
-                np.ascontiguousarray(target_protein.ravel()),
+                target_protein.ravel(),
                 np.ascontiguousarray(theta[0:6:2]),
                 np.ascontiguousarray(sign[0:6:2]),
                 self.slope,
