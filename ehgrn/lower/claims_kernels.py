@@ -6,7 +6,10 @@ KD-tree and ``np.linalg.norm`` compute them). A claim's key is row * width + slo
 book (``claim_round_padded``) each key's count, indexed by key. Nothing here grows faster
 than the heard edges or the robots times the columns searched or a small book's width.
 The helpers (``_``) are inlined: a compiled call that passes arrays counts references,
-which in the loops over slots and edges cost some 50 times the work (measured)."""
+which in the loops over slots and edges cost some 50 times the work (measured). No helper
+calls another that takes arrays: numba inlines one level cleanly, but a helper inlined
+into a helper leaves an atomic reference count per iteration (``first_allowed`` over 100
+robots' 20 columns: 26 us so, 3 us flattened)."""
 
 from __future__ import annotations
 
@@ -17,34 +20,24 @@ import numpy as np
 
 
 @numba.njit(cache=True, inline="always")
-def _bisect(keys: np.ndarray, value: int, after: bool) -> int:
-    """Where ``value`` goes in the sorted ``keys``: before its equals, or ``after`` them."""
+def _count(keys: np.ndarray, value: int, dense: bool) -> int:
+    """How often ``value`` is in a key set: ``keys`` sorted (one bisection, then the run of
+    equals), or if ``dense`` each key's count (indexed by key: a small book's rows * width
+    keys). It calls no helper: one inlined into another keeps reference counting on their
+    arrays inside the caller's loop (measured 2-8 times slower)."""
+    if dense:
+        return keys[value]
     low, high = 0, len(keys)
     while low < high:
         middle = (low + high) >> 1
-        if keys[middle] < value or (after and keys[middle] == value):
+        if keys[middle] < value:
             low = middle + 1
         else:
             high = middle
-    return low
-
-
-@numba.njit(cache=True, inline="always")
-def _count(keys: np.ndarray, value: int, dense: bool) -> int:
-    """How often ``value`` is in a key set: ``keys`` sorted, or if ``dense`` each key's
-    count (indexed by key: a small book's rows * width keys)."""
-    if dense:
-        return keys[value]
-    return _bisect(keys, value, True) - _bisect(keys, value, False)
-
-
-@numba.njit(cache=True, inline="always")
-def _has(keys: np.ndarray, value: int, dense: bool) -> bool:
-    """Whether ``value`` is in a key set (``_count``)."""
-    if dense:
-        return keys[value] > 0
-    at = _bisect(keys, value, False)
-    return at < len(keys) and keys[at] == value
+    end = low
+    while end < len(keys) and keys[end] == value:
+        end += 1
+    return end - low
 
 
 @numba.njit(cache=True, inline="always")
@@ -341,33 +334,26 @@ def settle_claims(
         if not held[row]:
             slot = 0
         held_keys[row] = row * width + slot
-        keep[row] = held[row] and not _has(blocked, held_keys[row], dense)
+        keep[row] = held[row] and _count(blocked, held_keys[row], dense) == 0
         if keep[row]:
             x, y = _point(slots, starts, pattern, slot)
             robot = robots[row]
             far = _distance(positions[robot, 0], positions[robot, 1], x, y) > verify
-            keep[row] = not far or _has(vouched, held_keys[row], dense)
+            keep[row] = not far or _count(vouched, held_keys[row], dense) > 0
         if keep[row]:
             claims[row] = slot
     return claims, keep, held, held_keys, blocked, claimed, vouched
 
 
 @numba.njit(cache=True, inline="always")
-def _allowed(
-    key: int,
-    distance: float,
-    verify: float,
-    vouched: np.ndarray,
-    claimed: np.ndarray,
-    blocked: np.ndarray,
-    free: bool,
-    dense: bool,
-) -> bool:
-    """``free``: nobody heard claims the slot, and it is within ``verify`` (m) or vouched
-    for; else disputable: a heard neighbour claims it, and none from nearer."""
+def _allowed(near: bool, vouched: int, claimed: int, blocked: int, free: bool) -> bool:
+    """``free``: nobody heard claims the slot, and it is ``near`` (within the verify range)
+    or vouched for; else disputable: a heard neighbour claims it, and none from nearer.
+    The caller looks up the slot's key in the three key sets (``_count``): a helper
+    inlined into this one would keep reference counting in the loop."""
     if free:
-        return (distance <= verify or _has(vouched, key, dense)) and not _has(claimed, key, dense)
-    return _has(claimed, key, dense) and not _has(blocked, key, dense)
+        return (near or vouched > 0) and claimed == 0
+    return claimed > 0 and blocked == 0
 
 
 @numba.njit(cache=True)
@@ -401,7 +387,13 @@ def first_allowed(
             candidate = slot[at[i], column]
             near = distance[at[i], column]
             key = row * width + candidate
-            if _allowed(key, near, verify, vouched, claimed, blocked, free, dense):
+            if _allowed(
+                near <= verify,
+                _count(vouched, key, dense),
+                _count(claimed, key, dense),
+                _count(blocked, key, dense),
+                free,
+            ):
                 best[i], gap[i] = candidate, near
                 break
     return best, gap
@@ -431,7 +423,7 @@ def vouched_nearer(
     for key in _ordered(vouched, dense):
         owner, slot = key // width, key % width
         i = local[owner]
-        if i < 0 or _has(claimed, key, dense):
+        if i < 0 or _count(claimed, key, dense) > 0:
             continue
         x, y = _point(slots, starts, groups[owner], slot)
         distance = _distance(mine[owner, 0], mine[owner, 1], x, y)
@@ -520,8 +512,12 @@ def _count_ahead(
     positions: np.ndarray,
     edge: int,
 ) -> None:
+    """One more searcher ahead of ``row`` if the sender of ``edge`` is nearer the slot it
+    chose. The slot's point is looked up here, not by ``_point``: a helper inlined into a
+    helper keeps reference counting on their arrays in the caller's loop."""
     if moving[row] and claims[row] >= 0:
-        x, y = _point(slots, starts, groups[row], claims[row])
+        at = starts[groups[row]] + claims[row]
+        x, y = slots[at, 0], slots[at, 1]
         theirs = _distance(positions[edge, 0], positions[edge, 1], x, y)
         if theirs < _distance(mine[row, 0], mine[row, 1], x, y):
             ahead[row] += 1
@@ -578,8 +574,9 @@ def pick_rivals(
         free = 0
         for column in range(limit):
             key = row * width + slot[at[i], column]
+            near = distance[at[i], column] <= verify
             free += _allowed(
-                key, distance[at[i], column], verify, vouched, claimed, claimed, True, dense
+                near, _count(vouched, key, dense), _count(claimed, key, dense), 0, True
             )
         wanted = min(rivals[i], free)
         if wanted == 0:
@@ -587,8 +584,9 @@ def pick_rivals(
         seen = 0
         for column in range(limit):
             key = row * width + slot[at[i], column]
+            near = distance[at[i], column] <= verify
             seen += _allowed(
-                key, distance[at[i], column], verify, vouched, claimed, claimed, True, dense
+                near, _count(vouched, key, dense), _count(claimed, key, dense), 0, True
             )
             if seen >= wanted:
                 claims[row] = slot[at[i], column]
@@ -725,7 +723,7 @@ def relay_vacancies(
         owner, slot = vouched_rows[k], vouched_slots[k]
         if heard_hops[vouched_edges[k]] + 1 >= hop_limit or best[owner] >= 0:
             continue
-        if _has(claimed, owner * width + slot, dense):
+        if _count(claimed, owner * width + slot, dense) > 0:
             continue
         x, y = _point(slots, starts, groups[owner], slot)
         distance = _distance(mine[owner, 0], mine[owner, 1], x, y)
