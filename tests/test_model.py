@@ -193,3 +193,24 @@ def test_an_arena_the_machine_cannot_allocate_is_a_one_line_error(monkeypatch):
     scene = parse_scene(MINIMAL_SCENE)
     with pytest.raises(SimulationError, match=r"needs 1125899\.9 GB of memory .* could not"):
         build_arena(scene, spawn_poses(scene, np.random.default_rng(0)))
+
+
+@pytest.mark.parametrize("base", BASES)
+@pytest.mark.parametrize("visual", [False, True])
+def test_the_arena_is_sized_for_every_body_of_the_compiled_world(monkeypatch, base, visual):
+    """The body count is taken from the small specs (the world's body list is slow to
+    take at thousands of robots): it must be the compiled model's, with obstacles and
+    targets in the world."""
+    monkeypatch.setattr(arena_module, "ARENA_FLOOR", 0)
+    monkeypatch.setattr(arena_module, "ARENA_PER_ROBOT", 6 << 10)
+    scene = dataclasses.replace(
+        parse_scene(
+            MINIMAL_SCENE.replace("count = 4", "count = 7")
+            + "[[obstacles]]\nposition = [3.0, 3.0]\nradius = 0.3\n"
+        ),
+        physics=Physics(base=base),
+    )
+    arena = build_arena(scene, spawn_poses(scene, np.random.default_rng(0)), visual=visual)
+    assert len(scene.obstacles) == 1 and len(scene.targets) >= 1
+    bodies = arena.model.nbody
+    assert arena.model.narena == 4 * bodies * bodies + (6 << 10) * 7

@@ -353,14 +353,16 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
             conaffinity=2,
             condim=1,
         )
-    spec = _with_robots(
-        spec, robot_spec(base, visual, scene.max_speed / WHEEL_RADIUS), len(poses), base
-    )
+    robot = robot_spec(base, visual, scene.max_speed / WHEEL_RADIUS)
+    # counted on the small specs: the world's ``MjSpec.bodies`` takes O(N^2) time to list
+    # (1.2 s at 4000 robots); each spec lists its world body too
+    bodies = len(spec.bodies) + len(poses) * (len(robot.bodies) - 1)
+    spec = _with_robots(spec, robot, len(poses), base)
     robot_qpos_size = BASE_QPOS[base] + 2  # base joints, then the two wheels
     spawn = np.zeros(len(poses) * robot_qpos_size)
     spec.add_key(name="spawn", qpos=spawn)
-    spec.memory = arena_memory(len(spec.bodies), len(poses))
-    with _allocating(scene.source, spec.memory, len(spec.bodies)):
+    spec.memory = arena_memory(bodies, len(poses))
+    with _allocating(scene.source, spec.memory, bodies):
         model = spec.compile()  # which allocates an arena too
     max_wheel_speed = scene.max_speed / WHEEL_RADIUS  # exact: MJCF text keeps 6 digits
     model.actuator_ctrlrange[:] = [-max_wheel_speed, max_wheel_speed]
