@@ -21,8 +21,9 @@ import numpy as np
 
 @numba.njit(cache=True, inline="always")
 def _count(keys: np.ndarray, value: int, dense: bool) -> int:
-    """How often ``value`` is in a key set: ``keys`` sorted (one bisection, then the run of
-    equals), or if ``dense`` each key's count (indexed by key: a small book's rows * width
+    """How often ``value`` is in a key set: ``keys`` sorted (two bisections: where its run
+    of equals starts, then where it ends, so that a key many neighbours claim costs no
+    more), or if ``dense`` each key's count (indexed by key: a small book's rows * width
     keys). It calls no helper: one inlined into another keeps reference counting on their
     arrays inside the caller's loop (measured 2-8 times slower)."""
     if dense:
@@ -34,9 +35,13 @@ def _count(keys: np.ndarray, value: int, dense: bool) -> int:
             low = middle + 1
         else:
             high = middle
-    end = low
-    while end < len(keys) and keys[end] == value:
-        end += 1
+    end, high = low, len(keys)
+    while end < high:
+        middle = (end + high) >> 1
+        if keys[middle] <= value:
+            end = middle + 1
+        else:
+            high = middle
     return end - low
 
 

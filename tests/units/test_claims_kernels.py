@@ -357,3 +357,17 @@ def test_held_copies_of_nobody_holding_are_none():
     pattern_of = np.array([3, 1, 3], dtype=np.int64)
     assert len(claims_kernels.held_copies(np.zeros(3, dtype=bool), pattern_of)) == 0
     assert claims_kernels.held_copies(np.ones(3, dtype=bool), pattern_of).tolist() == [1, 3]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_key_sets_count_is_how_often_the_key_is_in_it(seed):
+    """``_count`` on a sorted key set with long runs of equal keys (a slot many neighbours
+    claim) and on the same set counted by key (``dense``), for keys in, between and beyond."""
+    rng = np.random.default_rng(seed)
+    keys = np.sort(np.repeat(rng.choice(60, 12, replace=False), rng.integers(1, 40, 12)))
+    counts = claims_kernels._key_set(keys, 64, True)
+    for value in range(64):
+        expected = int(np.count_nonzero(keys == value))
+        assert claims_kernels._count(keys, value, False) == expected
+        assert claims_kernels._count(counts, value, True) == expected
+    assert claims_kernels._count(keys[:0], 5, False) == 0
