@@ -46,6 +46,21 @@ def _count(keys: np.ndarray, value: int, dense: bool) -> int:
 
 
 @numba.njit(cache=True, inline="always")
+def _has(keys: np.ndarray, value: int, dense: bool) -> bool:
+    """Whether ``value`` is in a key set (``_count``): one bisection for a sorted set."""
+    if dense:
+        return keys[value] > 0
+    low, high = 0, len(keys)
+    while low < high:
+        middle = (low + high) >> 1
+        if keys[middle] < value:
+            low = middle + 1
+        else:
+            high = middle
+    return low < len(keys) and keys[low] == value
+
+
+@numba.njit(cache=True, inline="always")
 def _key_set(keys: np.ndarray, size: int, dense: bool) -> np.ndarray:
     """``keys`` as a key set: sorted, or if ``dense`` counted (``size`` keys)."""
     if not dense:
@@ -339,26 +354,15 @@ def settle_claims(
         if not held[row]:
             slot = 0
         held_keys[row] = row * width + slot
-        keep[row] = held[row] and _count(blocked, held_keys[row], dense) == 0
+        keep[row] = held[row] and not _has(blocked, held_keys[row], dense)
         if keep[row]:
             x, y = _point(slots, starts, pattern, slot)
             robot = robots[row]
             far = _distance(positions[robot, 0], positions[robot, 1], x, y) > verify
-            keep[row] = not far or _count(vouched, held_keys[row], dense) > 0
+            keep[row] = not far or _has(vouched, held_keys[row], dense)
         if keep[row]:
             claims[row] = slot
     return claims, keep, held, held_keys, blocked, claimed, vouched
-
-
-@numba.njit(cache=True, inline="always")
-def _allowed(near: bool, vouched: int, claimed: int, blocked: int, free: bool) -> bool:
-    """``free``: nobody heard claims the slot, and it is ``near`` (within the verify range)
-    or vouched for; else disputable: a heard neighbour claims it, and none from nearer.
-    The caller looks up the slot's key in the three key sets (``_count``): a helper
-    inlined into this one would keep reference counting in the loop."""
-    if free:
-        return (near or vouched > 0) and claimed == 0
-    return claimed > 0 and blocked == 0
 
 
 @numba.njit(cache=True)
@@ -379,10 +383,11 @@ def first_allowed(
     free: bool,
     dense: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Each robot ``rows[i]``'s nearest allowed slot (``_allowed``) among the first
-    min(its pattern's size, ``factor`` * ``k[i]``) columns of row ``at[i]`` of the
-    nearest-first ``distance`` and ``slot`` tables, and its distance; -1 and inf where
-    none is."""
+    """Each robot ``rows[i]``'s nearest allowed slot among the first min(its pattern's
+    size, ``factor`` * ``k[i]``) columns of row ``at[i]`` of the nearest-first ``distance``
+    and ``slot`` tables, and its distance; -1 and inf where none is. Allowed, if ``free``:
+    nobody heard claims the slot, and it is within ``verify`` (m) or vouched for; else
+    disputable: a heard neighbour claims it, and none from nearer (``blocked``)."""
     best = np.full(len(rows), -1, dtype=np.int64)
     gap = np.full(len(rows), np.inf)
     for i in range(len(rows)):
@@ -392,13 +397,13 @@ def first_allowed(
             candidate = slot[at[i], column]
             near = distance[at[i], column]
             key = row * width + candidate
-            if _allowed(
-                near <= verify,
-                _count(vouched, key, dense),
-                _count(claimed, key, dense),
-                _count(blocked, key, dense),
-                free,
-            ):
+            if free:
+                allowed = (near <= verify or _has(vouched, key, dense)) and not _has(
+                    claimed, key, dense
+                )
+            else:
+                allowed = _has(claimed, key, dense) and not _has(blocked, key, dense)
+            if allowed:
                 best[i], gap[i] = candidate, near
                 break
     return best, gap
@@ -428,7 +433,7 @@ def vouched_nearer(
     for key in _ordered(vouched, dense):
         owner, slot = key // width, key % width
         i = local[owner]
-        if i < 0 or _count(claimed, key, dense) > 0:
+        if i < 0 or _has(claimed, key, dense):
             continue
         x, y = _point(slots, starts, groups[owner], slot)
         distance = _distance(mine[owner, 0], mine[owner, 1], x, y)
@@ -580,9 +585,8 @@ def pick_rivals(
         for column in range(limit):
             key = row * width + slot[at[i], column]
             near = distance[at[i], column] <= verify
-            free += _allowed(
-                near, _count(vouched, key, dense), _count(claimed, key, dense), 0, True
-            )
+            if (near or _has(vouched, key, dense)) and not _has(claimed, key, dense):
+                free += 1
         wanted = min(rivals[i], free)
         if wanted == 0:
             continue
@@ -590,9 +594,8 @@ def pick_rivals(
         for column in range(limit):
             key = row * width + slot[at[i], column]
             near = distance[at[i], column] <= verify
-            seen += _allowed(
-                near, _count(vouched, key, dense), _count(claimed, key, dense), 0, True
-            )
+            if (near or _has(vouched, key, dense)) and not _has(claimed, key, dense):
+                seen += 1
             if seen >= wanted:
                 claims[row] = slot[at[i], column]
                 break
@@ -728,7 +731,7 @@ def relay_vacancies(
         owner, slot = vouched_rows[k], vouched_slots[k]
         if heard_hops[vouched_edges[k]] + 1 >= hop_limit or best[owner] >= 0:
             continue
-        if _count(claimed, owner * width + slot, dense) > 0:
+        if _has(claimed, owner * width + slot, dense):
             continue
         x, y = _point(slots, starts, groups[owner], slot)
         distance = _distance(mine[owner, 0], mine[owner, 1], x, y)

@@ -15,19 +15,30 @@ import ehgrn
 KERNEL_FILES = sorted(Path(ehgrn.__file__).parent.rglob("*_kernels.py"))
 
 
+def _inlined(decorator: ast.expr) -> bool:
+    """Whether a decorator is a call with ``inline="always"``."""
+    return isinstance(decorator, ast.Call) and any(
+        keyword.arg == "inline"
+        and isinstance(keyword.value, ast.Constant)
+        and keyword.value.value == "always"
+        for keyword in decorator.keywords
+    )
+
+
 def _inlined_helpers(tree: ast.Module) -> dict[str, ast.FunctionDef]:
     return {
         node.name: node
         for node in tree.body
-        if isinstance(node, ast.FunctionDef)
-        and any("inline" in ast.unparse(decorator) for decorator in node.decorator_list)
+        if isinstance(node, ast.FunctionDef) and any(map(_inlined, node.decorator_list))
     }
 
 
 def _takes_arrays(helper: ast.FunctionDef) -> bool:
+    """Whether a parameter is (or, unannotated, may be) an array."""
+    arguments = helper.args
     return any(
-        argument.annotation is not None and "ndarray" in ast.unparse(argument.annotation)
-        for argument in helper.args.args
+        argument.annotation is None or "ndarray" in ast.unparse(argument.annotation).lower()
+        for argument in (*arguments.posonlyargs, *arguments.args, *arguments.kwonlyargs)
     )
 
 
@@ -60,12 +71,28 @@ def test_the_check_finds_a_nested_helper() -> None:
 def _lookup(keys: np.ndarray, key: int) -> int:
     return keys[key]
 
+@njit(inline="always")
+def _first(values: NDArray) -> float:
+    return values[0]
+
+@numba.njit(inline="always")
+def _unannotated(values, key):
+    return values[key]
+
 @numba.njit(inline="always")
 def _scaled(x: float) -> float:
     return 2 * x
 
+@numba.njit(inline="never")
+def _called(keys: np.ndarray) -> int:
+    return keys[0]
+
 @numba.njit(inline="always")
 def _has(keys: np.ndarray, key: int) -> bool:
-    return _lookup(keys, key) > _scaled(0.0)
+    return _lookup(keys, key) > _scaled(_first(keys)) + _unannotated(keys, 0) + _called(keys)
 """
-    assert nested_array_helpers(source) == [("_has", "_lookup")]
+    assert sorted(nested_array_helpers(source)) == [
+        ("_has", "_first"),
+        ("_has", "_lookup"),
+        ("_has", "_unannotated"),
+    ]
