@@ -47,7 +47,9 @@ def _count(keys: np.ndarray, value: int, dense: bool) -> int:
 
 @numba.njit(cache=True, inline="always")
 def _has(keys: np.ndarray, value: int, dense: bool) -> bool:
-    """Whether ``value`` is in a key set (``_count``): one bisection for a sorted set."""
+    """Whether ``value`` is in a key set (``_count``): one bisection for a sorted set, the
+    first of ``_count``'s, written out again because one helper must not call the other
+    (the module's docstring)."""
     if dense:
         return keys[value] > 0
     low, high = 0, len(keys)
