@@ -18,6 +18,22 @@ import threading
 RETRY = 0.005
 
 
+class Signalled(Exception):
+    """An exception a signal handler raises to end a job (a sweep run's deadline)."""
+
+
+def raised_by_signal(error: BaseException) -> BaseException | None:
+    """The ``KeyboardInterrupt`` or ``Signalled`` at the root of ``error``'s chain of
+    ``SystemError`` causes, else None. Raised by a signal handler while a compiled kernel
+    calls back into Python (numba's dispatcher, ``_numba_unpickle``), such an exception
+    comes out of the kernel as a SystemError "returned a result with an exception set"
+    caused by it."""
+    cause = error
+    while isinstance(cause, SystemError):
+        cause = cause.__cause__
+    return cause if isinstance(cause, (KeyboardInterrupt, Signalled)) else None
+
+
 def numba_busy() -> bool:
     """Whether this thread holds numba's compiler lock (never before numba is imported, nor
     if a numba release moved its lock: signals then raise at once, as without this)."""

@@ -398,6 +398,25 @@ def test_an_interrupt_inside_a_compiled_kernel_is_an_interrupt(tmp_path, monkeyp
         assert make_reader(stream).get_summary() is not None
 
 
+def test_a_deadline_inside_a_compiled_kernel_is_the_deadline(monkeypatch):
+    """A sweep's deadline (a ``Signalled``) that lands inside a kernel's call back into
+    Python comes out of the run as itself, not as numba's SystemError."""
+    from ehgrn.sweep.worker import RunTimeout
+    from tests.units.test_interrupts import inside_a_kernel
+
+    simulation = Simulation(parse_scene(SHORT_SCENE))
+    step = simulation.control_step
+
+    def timed_out_at_the_third_step(index: int) -> None:
+        if index == 2:
+            raise inside_a_kernel(RunTimeout("run timed out after 0.2 s"))
+        step(index)
+
+    monkeypatch.setattr(simulation, "control_step", timed_out_at_the_third_step)
+    with pytest.raises(RunTimeout, match="timed out after 0.2 s"):
+        simulation.run()
+
+
 def test_a_system_error_of_another_cause_stays_an_error(monkeypatch):
     simulation = Simulation(parse_scene(SHORT_SCENE))
 

@@ -20,6 +20,7 @@ from scipy.spatial import cKDTree
 
 from ehgrn.errors import SimulationError
 from ehgrn.geometry import pairwise_distances
+from ehgrn.interrupts import raised_by_signal
 from ehgrn.lower.controller import ControllerSettings, Sensing, SwarmController
 from ehgrn.lower.grn import LowerLayerOptions
 from ehgrn.samples import Sample
@@ -520,13 +521,11 @@ class Simulation:
                 if bar is not None:
                     bar.update(1)
         except SystemError as error:
-            # Ctrl-C or SIGTERM landing inside a compiled kernel (in numba's calls back into
-            # Python) comes out as a chain of SystemErrors caused by the KeyboardInterrupt.
-            cause = error.__cause__
-            while isinstance(cause, SystemError):
-                cause = cause.__cause__
-            if isinstance(cause, KeyboardInterrupt):
-                raise cause from None
+            # Ctrl-C, SIGTERM or a sweep's deadline landing inside a compiled kernel: raise
+            # the signal's own exception, not numba's SystemError around it
+            signalled = raised_by_signal(error)
+            if signalled is not None:
+                raise signalled from None
             raise
         finally:
             wall = time.perf_counter() - started

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from ehgrn.interrupts import RETRY, numba_busy
+from ehgrn.interrupts import RETRY, Signalled, numba_busy, raised_by_signal
 from ehgrn.metrics import failed_criteria
 from ehgrn.observers.mcap_log import McapLogger
 from ehgrn.observers.metrics_observer import MetricsObserver
@@ -30,7 +30,7 @@ from ehgrn.sweep.spec import RunSpec
 from ehgrn.upper.genome import genome_from_dict
 
 
-class RunTimeout(Exception):
+class RunTimeout(Signalled):
     """The run took longer than ``--run-timeout``."""
 
 
@@ -69,6 +69,8 @@ def _deadline(seconds: float | None) -> Iterator[None]:
 
 
 def _one_line(error: BaseException) -> str:
+    """The error of a row: a deadline that landed inside a compiled kernel as itself."""
+    error = raised_by_signal(error) or error
     text = " ".join(str(error).split()) or type(error).__name__
     return text if isinstance(error, RunTimeout) else f"{type(error).__name__}: {text}"
 
