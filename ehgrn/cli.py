@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 from ehgrn import __version__
 from ehgrn.errors import InputError, SimulationError
-from ehgrn.interrupts import interrupt
+from ehgrn.interrupts import as_interrupt
 
 SNAPSHOT_SIZE = (960, 720)  # = ehgrn.observers.overlay.SNAPSHOT_SIZE (kept light to import)
 #: Largest snapshot side (pixels): OSMesa renders 4096 x 4096 in about 10 s a frame.
@@ -370,7 +370,12 @@ _ENDING = (signal.SIGINT, signal.SIGTERM)
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command. SIGTERM is Ctrl-C from the first instant (exit 130); both wait
     while numba compiles (``interrupts``)."""
-    previous = {number: signal.signal(number, interrupt) for number in _ENDING}
+    with as_interrupt(*_ENDING):
+        return _exit_status(argv)
+
+
+def _exit_status(argv: Sequence[str] | None) -> int:
+    """The command's exit status, its errors as one line each."""
     try:
         arguments = build_parser().parse_args(argv)
         return arguments.handler(arguments)
@@ -390,9 +395,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         problem = "disk full" if disk_full(error) else error.strerror or str(error)
         print(f"ehgrn: {where}: {problem}", file=sys.stderr)
         return 1
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
 
 
 if __name__ == "__main__":

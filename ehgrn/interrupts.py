@@ -11,8 +11,11 @@ lock is free.
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 #: s: how soon a signal that arrived while numba was compiling is sent again
 RETRY = 0.005
@@ -48,3 +51,15 @@ def interrupt(signum: int, frame: object) -> None:
         threading.Timer(RETRY, os.kill, (os.getpid(), signum)).start()
         return
     raise KeyboardInterrupt
+
+
+@contextmanager
+def as_interrupt(*signals: signal.Signals) -> Iterator[None]:
+    """Inside the block each of ``signals`` ends the job like Ctrl-C (``interrupt``); the
+    previous handlers come back after it."""
+    previous = {number: signal.signal(number, interrupt) for number in signals}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)

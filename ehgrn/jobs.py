@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import signal
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Mapping
 from pathlib import Path
 
 from ehgrn.errors import InputError
-from ehgrn.interrupts import interrupt
+from ehgrn.interrupts import as_interrupt
 from ehgrn.observers.metrics_observer import MetricsObserver
 from ehgrn.observers.overlay import SNAPSHOT_SIZE
 from ehgrn.outputs import check_extra, check_outputs, write_json
@@ -87,17 +86,6 @@ def _distinct_times(times: list[float] | None) -> list[float]:
     return sorted(chosen.values())
 
 
-@contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    """Inside the block SIGTERM raises KeyboardInterrupt, so it ends a job like Ctrl-C
-    (``interrupts.interrupt``)."""
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def run_job(
     scene_path: str | Path,
     metrics_path: str | Path | None = None,
@@ -160,7 +148,7 @@ def run_job(
                 SnapshotObserver(snapshot_times, snapshot_dir or ".", *snapshot_size)
             )
         _add_pace_and_live(simulation, server, pace)
-        with _sigterm_as_interrupt():
+        with as_interrupt(signal.SIGTERM):
             simulation.run(progress=progress)
     finally:
         if server is not None:  # also when stopped before the run began
@@ -308,7 +296,7 @@ def evolve_job(
     if resume:
         load_checkpoint(checkpoint)  # a damaged checkpoint is refused before any work
     try:
-        with _sigterm_as_interrupt():
+        with as_interrupt(signal.SIGTERM):
             state = evolve(options, checkpoint, resume, progress=progress)
     except KeyboardInterrupt:
         if Path(checkpoint).exists():  # the last whole generation, not one cut midway
@@ -335,7 +323,7 @@ def sweep_job(
     from ehgrn.sweep.driver import run_sweep
     from ehgrn.sweep.results import summary
 
-    with _sigterm_as_interrupt():
+    with as_interrupt(signal.SIGTERM):
         results = run_sweep(sweep_path, out, workers, ray, resume, run_timeout, logs, progress)
     return summary(results.rows)
 

@@ -131,3 +131,15 @@ def interrupted_after_compiler_lock(
             raise AssertionError("raised while numba held its compiler lock") from raised
         return time.monotonic() - released, raised
     raise AssertionError("nothing was raised after the lock was free")
+
+
+def inside_a_kernel(error: BaseException) -> SystemError:
+    """``error`` as numba's dispatcher gives it back when a signal handler raised it while
+    a compiled kernel called back into Python: SystemErrors caused by it."""
+    inner = SystemError("_numba_unpickle returned a result with an exception set")
+    inner.__cause__ = error
+    outer = SystemError(
+        "CPUDispatcher(<function hit_sightings>) returned a result with an exception set"
+    )
+    outer.__cause__ = inner
+    return outer

@@ -23,7 +23,7 @@ from ehgrn.observers.mcap_log import McapLogger
 from ehgrn.scene import load_scene, parse_scene
 from ehgrn.sim.simulation import Simulation
 from ehgrn.upper.genome import resolve_genome
-from tests.conftest import SHORT_SCENE, start_cli, wait_for
+from tests.conftest import SHORT_SCENE, inside_a_kernel, start_cli, wait_for
 
 NODE = Path(__file__).parent / "node"
 
@@ -380,15 +380,7 @@ def test_an_interrupt_inside_a_compiled_kernel_is_an_interrupt(tmp_path, monkeyp
 
     def interrupted_at_the_third_step(index: int) -> None:
         if index == 2:
-            try:
-                raise KeyboardInterrupt
-            except KeyboardInterrupt as interrupt:
-                try:
-                    raise SystemError(
-                        "_numba_unpickle returned a result with an exception set"
-                    ) from interrupt
-                except SystemError as inner:
-                    raise SystemError("kernel returned a result with an exception set") from inner
+            raise inside_a_kernel(KeyboardInterrupt())
         step(index)
 
     monkeypatch.setattr(simulation, "control_step", interrupted_at_the_third_step)
@@ -402,7 +394,6 @@ def test_a_deadline_inside_a_compiled_kernel_is_the_deadline(monkeypatch):
     """A sweep's deadline (a ``Signalled``) that lands inside a kernel's call back into
     Python comes out of the run as itself, not as numba's SystemError."""
     from ehgrn.sweep.worker import RunTimeout
-    from tests.units.test_interrupts import inside_a_kernel
 
     simulation = Simulation(parse_scene(SHORT_SCENE))
     step = simulation.control_step

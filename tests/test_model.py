@@ -176,15 +176,21 @@ def test_arena_memory_budget_holds_a_crowded_swarm_with_room_to_spare():
     assert data.maxuse_arena < arena.model.narena / 2
 
 
-def test_the_arena_budget_without_its_floor_holds_the_collision_step(monkeypatch):
-    """Without the 64 MB floor and with a tenth of the per-robot share, the budget is the
-    collision step's 4 b^2 bytes and little else, and it holds a crowd pushing each other;
-    the step uses more than 2 b^2 bytes, so half that term would not."""
+@pytest.fixture
+def collision_budget(monkeypatch) -> int:
+    """The arena budget without its 64 MB floor and with a tenth of the per-robot share:
+    the collision step's 4 b^2 bytes and little else. Returns the per-robot bytes."""
     monkeypatch.setattr(arena_module, "ARENA_FLOOR", 0)
     monkeypatch.setattr(arena_module, "ARENA_PER_ROBOT", 6 << 10)
+    return 6 << 10
+
+
+def test_the_arena_budget_without_its_floor_holds_the_collision_step(collision_budget):
+    """That budget holds a crowd pushing each other; the step uses more than 2 b^2 bytes,
+    so half that term would not."""
     arena, data = _pushed_crowd(300, 20, seed=1)
     bodies = arena.model.nbody
-    assert arena.model.narena == 4 * bodies * bodies + (6 << 10) * 300
+    assert arena.model.narena == 4 * bodies * bodies + collision_budget * 300
     assert 2 * bodies * bodies < data.maxuse_arena <= arena.model.narena
 
 
@@ -197,12 +203,10 @@ def test_an_arena_the_machine_cannot_allocate_is_a_one_line_error(monkeypatch):
 
 @pytest.mark.parametrize("base", BASES)
 @pytest.mark.parametrize("visual", [False, True])
-def test_the_arena_is_sized_for_every_body_of_the_compiled_world(monkeypatch, base, visual):
+def test_the_arena_is_sized_for_every_body_of_the_compiled_world(collision_budget, base, visual):
     """The body count is taken from the small specs (the world's body list is slow to
     take at thousands of robots): it must be the compiled model's, with obstacles and
     targets in the world."""
-    monkeypatch.setattr(arena_module, "ARENA_FLOOR", 0)
-    monkeypatch.setattr(arena_module, "ARENA_PER_ROBOT", 6 << 10)
     scene = dataclasses.replace(
         parse_scene(
             MINIMAL_SCENE.replace("count = 4", "count = 7")
@@ -213,4 +217,4 @@ def test_the_arena_is_sized_for_every_body_of_the_compiled_world(monkeypatch, ba
     arena = build_arena(scene, spawn_poses(scene, np.random.default_rng(0)), visual=visual)
     assert len(scene.obstacles) == 1 and len(scene.targets) >= 1
     bodies = arena.model.nbody
-    assert arena.model.narena == 4 * bodies * bodies + (6 << 10) * 7
+    assert arena.model.narena == 4 * bodies * bodies + collision_budget * 7

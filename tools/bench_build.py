@@ -38,10 +38,12 @@ def measure(count: int) -> dict:
         return model
 
     mujoco.MjSpec.compile = timed_compile
-    started = time.perf_counter()
-    arena = build_arena(scene, np.asarray(scene.positions))
-    build = time.perf_counter() - started
-    mujoco.MjSpec.compile = compile_spec
+    try:
+        started = time.perf_counter()
+        arena = build_arena(scene, np.asarray(scene.positions))
+        build = time.perf_counter() - started
+    finally:
+        mujoco.MjSpec.compile = compile_spec
     return {
         "robots": count,
         "bodies": arena.model.nbody,

@@ -353,7 +353,8 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
             conaffinity=2,
             condim=1,
         )
-    robot = robot_spec(base, visual, scene.max_speed / WHEEL_RADIUS)
+    max_wheel_speed = scene.max_speed / WHEEL_RADIUS
+    robot = robot_spec(base, visual, max_wheel_speed)
     # counted on the small specs: the world's ``MjSpec.bodies`` takes O(N^2) time to list
     # (1.2 s at 4000 robots); each spec lists its world body too
     bodies = len(spec.bodies) + len(poses) * (len(robot.bodies) - 1)
@@ -364,7 +365,7 @@ def build_arena(scene: Scene, poses: NDArray, visual: bool = False) -> Arena:
     spec.memory = arena_memory(bodies, len(poses))
     with _allocating(scene.source, spec.memory, bodies):
         model = spec.compile()  # which allocates an arena too
-    max_wheel_speed = scene.max_speed / WHEEL_RADIUS  # exact: MJCF text keeps 6 digits
+    # set again, exact: the MJCF text the world was parsed from keeps 6 digits
     model.actuator_ctrlrange[:] = [-max_wheel_speed, max_wheel_speed]
     count = len(poses)
 

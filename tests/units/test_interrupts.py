@@ -9,7 +9,7 @@ from numba.core.compiler_lock import global_compiler_lock
 from ehgrn.interrupts import Signalled, interrupt, numba_busy, raised_by_signal
 from ehgrn.sweep import worker
 from ehgrn.sweep.spec import RunSpec
-from tests.conftest import interrupted_after_compiler_lock
+from tests.conftest import inside_a_kernel, interrupted_after_compiler_lock
 
 
 def test_numba_is_busy_only_inside_its_compiler_lock():
@@ -30,18 +30,6 @@ def test_a_signal_inside_the_compiler_lock_interrupts_only_after_it(number):
         signal.signal(number, previous)
     assert isinstance(raised, KeyboardInterrupt)
     assert delay < 1.0
-
-
-def inside_a_kernel(error: BaseException) -> SystemError:
-    """``error`` as numba's dispatcher gives it back when a signal handler raised it while
-    a compiled kernel called back into Python: SystemErrors caused by it."""
-    inner = SystemError("_numba_unpickle returned a result with an exception set")
-    inner.__cause__ = error
-    outer = SystemError(
-        "CPUDispatcher(<function hit_sightings>) returned a result with an exception set"
-    )
-    outer.__cause__ = inner
-    return outer
 
 
 @pytest.mark.parametrize(
