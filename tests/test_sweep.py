@@ -315,7 +315,9 @@ def test_a_deadline_waits_while_numba_holds_its_compiler_lock():
 
 @pytest.mark.slow  # a CLI in a subprocess or a pool of workers
 def test_a_run_over_its_timeout_becomes_an_error_row(tmp_path):
-    sweep = write_tiny_sweep(tmp_path, seeds=(0,), duration=30.0)
+    # 1000 s of simulation: at least 3 s of wall time even with warm kernels and a reused
+    # world (30 s took 0.09 s warm, under the 0.2 s deadline: docs/testing.md)
+    sweep = write_tiny_sweep(tmp_path, seeds=(0,), duration=1000.0)
     sweep.write_text(sweep.read_text().replace("tiny*.toml", "tiny0.toml"))
     results = run_sweep(sweep, tmp_path / "out", workers=1, run_timeout=0.2)
     rows = results.rows
