@@ -107,10 +107,15 @@ position = [0.0, 0.0]
 
 
 def warm_up() -> None:
-    """The process's one-off start-up costs, before any timing: the first pattern, and one
-    second of the Fig. 4 scene, which loads the compiled kernels (numba) of the loop."""
+    """The process's one-off start-up costs, before any timing: the first pattern, one
+    second of the Fig. 4 scene, which loads most compiled kernels (numba) of the loop, and
+    one sub-swarm converging until it sleeps, which loads the rest (the pattern patched
+    where the inputs changed; the physics checks on at most one contact, whose arrays
+    numba types as contiguous). Without the last, the first timed run of 100 robots
+    loaded two kernels (4 ms each) and its first patterns took 19 ms instead of 8 ms."""
     generate_patterns([[0.0, 0.0]], [], preset("default"), 20)
     Simulation(replace(_case("fig4", 20, 1.0), duration=1.0)).run()
+    Simulation(_case("swarms", GROUP, 20.0)).run()
 
 
 def restart(simulation: Simulation, data: mujoco.MjData | None = None) -> None:

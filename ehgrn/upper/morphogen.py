@@ -162,7 +162,12 @@ class TargetTerms:
     def settle(self, obstacle_exponentials: FloatArray, cells: NDArray | None = None) -> FloatArray:
         """M (n,) at ``cells`` (n of them; None: every cell, in order) from the
         exponentials (3, n) of the obstacle's internal genes there (Eqs. 4-5, 9-11)."""
-        target = self.target_exponentials if cells is None else self.target_exponentials[:, cells]
+        # take: C order, as the every-cell array is (one compiled kernel, not one per layout)
+        target = (
+            self.target_exponentials
+            if cells is None
+            else self.target_exponentials.take(cells, axis=1)
+        )
         gates = kernels.gate_arguments(target, obstacle_exponentials, *self.gates, self.slope)
         feedback = kernels.feedback_arguments(exp_in_place(gates), *self.feedback, self.slope)
         morphogen = kernels.morphogen_argument(exp_in_place(feedback), *self.morphogen, self.slope)
