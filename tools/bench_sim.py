@@ -19,8 +19,8 @@ CPU time, which other processes on a shared machine disturb less), the cost per 
 (wall time of the full loop over robots x control steps, in microseconds), the share of the
 loop spent in the upper layer (the leaders' regenerations, at the upper-layer rate and when
 a new leader starts), the peak resident memory of the process, and the process's start-up
-(wall s: the first pattern and 1 s of the Fig. 4 scene, which load the compiled kernels,
-before the timing).
+(wall s: ``warm_up``, which loads the compiled kernels before the timing: the first
+pattern, 1 s of the Fig. 4 scene and 20 s of one sub-swarm).
 """
 
 from __future__ import annotations
