@@ -15,13 +15,11 @@ from __future__ import annotations
 import argparse
 import json
 import resource
-import subprocess
-import sys
 import time
 
 import mujoco
 import numpy as np
-from bench_sim import swarms_scene
+from bench_sim import case_in_process, swarms_scene
 
 from ehgrn.sim.arena import build_arena
 
@@ -64,13 +62,7 @@ def main() -> None:
     print("| robots | bodies | build s | of which compile s | peak memory MB |")
     print("|---|---|---|---|---|")
     for count in (int(size) for size in arguments.robots.split(",")):
-        output = subprocess.run(
-            [sys.executable, __file__, "--case", str(count)],
-            check=True,
-            capture_output=True,
-            text=True,
-        ).stdout
-        row = json.loads(output.strip().splitlines()[-1])
+        row = case_in_process(__file__, "--case", str(count))
         print(
             f"| {row['robots']} | {row['bodies']} | {row['build']:.2f} | "
             f"{row['compile']:.2f} | {row['peak_mb']:.0f} |",

@@ -259,14 +259,15 @@ def _with_slot_rule(scene: Scene, rule: str | None) -> Scene:
     return replace(scene, slot_rule=rule) if rule else scene
 
 
-def _in_subprocess(kind: str, count: int, seconds: float, rates: list[str]) -> dict:
-    output = subprocess.run(
-        [sys.executable, __file__, "--case", f"{kind}:{count}:{seconds}", *rates],
-        check=True,
-        capture_output=True,
-        text=True,
-    ).stdout
-    return json.loads(output.strip().splitlines()[-1])
+def case_in_process(script: str, *arguments: str) -> dict:
+    """Run ``script`` with ``arguments`` in a fresh Python process (one case, its peak
+    memory its own) and return the JSON object its output ends with. A failing child's
+    error output is passed on before its ``CalledProcessError``."""
+    process = subprocess.run([sys.executable, script, *arguments], capture_output=True, text=True)
+    if process.returncode:
+        sys.stderr.write(process.stderr)
+    process.check_returncode()
+    return json.loads(process.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
@@ -316,7 +317,7 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for kind, count in cases + [("fig4", 20)]:
-        result = _in_subprocess(kind, count, arguments.seconds, rates)
+        result = case_in_process(__file__, "--case", f"{kind}:{count}:{arguments.seconds}", *rates)
         name = {"swarms": "sub-swarms of 20", "one": "one swarm", "fig4": "Fig. 4 scene"}[kind]
         seconds = result["seconds"]
         print(
